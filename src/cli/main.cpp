@@ -1,0 +1,51 @@
+// texture: the command-line front end. Each subcommand lives in its own cmd_*.cpp file.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <map>
+#include <new>
+
+#include "cli/registry.h"
+#include "core/error.h"
+
+namespace texture::cli {
+namespace {
+std::map<std::string, CommandSetup>& registry() {
+  static std::map<std::string, CommandSetup> commands;  // sorted: --help lists them by name
+  return commands;
+}
+}  // namespace
+
+bool register_command(const std::string& name, CommandSetup setup) {
+  registry()[name] = std::move(setup);
+  return true;
+}
+
+void setup_all_commands(CLI::App& app) {
+  for (auto& [name, setup] : registry()) setup(app);
+}
+
+}  // namespace texture::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"texture.cpp: text-guided texturing of 3D meshes (TEXTure) in native C++"};
+  app.set_version_flag("--version", std::string("texture ") + TEXTURE_VERSION);
+  app.require_subcommand(1);
+  texture::cli::setup_all_commands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const texture::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "error: out of memory\n");
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,125 @@
+// Every number of the method (docs: ../shared/docs/METHOD.md), in one place, with the paper's
+// / reference code's names. Defaults are the reference defaults unless a field says otherwise;
+// deliberate departures keep the reference behaviour selectable through the same key
+// (see docs/REFERENCE_PARITY.md). Serialised to/from JSON for `--config` and for the
+// effective config saved into a run directory.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace texture {
+
+// Section 2: normalisation of the input mesh.
+struct GeometryConfig {
+  float normalize_scale = 0.6f;     // after dividing by the largest vertex norm
+  float normalize_y_shift = 0.25f;  // the camera looks at (0, 0.25, 0)
+};
+
+struct ViewSpec {
+  float azimuth_deg = 0.f;
+  float polar_deg = 60.f;  // polar angle from +Y
+  float radius = 1.5f;
+};
+
+// Section 3: cameras and the painting schedule.
+struct CameraConfig {
+  float fov_deg = 60.f;
+  std::array<float, 3> look_at{0.f, 0.25f, 0.f};
+  int render_size = 1200;  // render.train_grid_size
+  std::vector<ViewSpec> views = {
+      {0, 60, 1.5f},   {45, 60, 1.5f},  {315, 60, 1.5f}, {90, 60, 1.5f},  {270, 60, 1.5f},
+      {135, 60, 1.5f}, {225, 60, 1.5f}, {180, 60, 1.5f}, {180, 30, 1.5f}, {180, 150, 1.5f}};
+  // Direction words: front |azimuth| < front_half_deg, overhead polar <= overhead_deg, bottom
+  // polar >= 180 - overhead_deg. "fixed" = symmetric back [180-front_half, 180+front_half);
+  // "reference" = the reference code's asymmetric sectors (back [180, 180+front_half)).
+  float front_half_deg = 35.f;
+  float overhead_deg = 40.f;
+  std::string direction_rule = "fixed";
+};
+
+// Section 2 / 4.2: texture atlas and the trimap.
+struct TrimapConfig {
+  std::array<float, 3> default_color{0.8f, 0.1f, 0.8f};  // sentinel of unpainted texels
+  float sentinel_l1 = 0.1f;      // exact_generate = L1(render, default_color) < this
+  int generate_dilation = 19;    // generate = dilate(exact_generate)
+  float z_update_thr = 0.2f;     // refine = z > z_cache + thr
+  int refine_opening = 5;        // erode then dilate
+  int object_erosion = 7;        // update restricted to erode(object) OR generate
+  // Section 6: scribble editing.
+  int edit_dilation = 31;
+  float edit_min_z = 0.4f;
+  float edit_change_l1 = 0.1f;   // texels that differ more than this (L1) are "edited"
+  float min_update_ratio = 0.01f;  // editing skips views with a smaller update area
+};
+
+// Section 4.3: crop and conditioning.
+struct CropConfig {
+  float crop_scale = 1.1f;  // square box side = scale * max(h, w)
+  int image_size = 512;     // crop resized for the VAE
+};
+
+// Section 4.4: diffusion.
+struct GuideConfig {
+  float guidance_scale = 7.5f;
+  int num_inference_steps = 50;  // PNDM skip_prk: 51 iterations
+  std::string scheduler = "pndm";  // pndm | ddim | dpmsolver++
+  float strength = 1.0f;
+  bool use_inpainting = true;
+  int inpaint_first_iter = 11;   // reference: 10 < i < 20
+  int inpaint_last_iter = 19;
+  float checkerboard_fraction = 0.5f;  // checkerboard while i < int(iters * fraction)
+  int checkerboard_cells = 32;         // 32x32 board upsampled to image_size
+  long long seed = 0;
+  std::string prompt;
+  std::string negative_prompt;
+  std::string mode = "full";  // naive | keep | inpaint | full (ablation A-D)
+  std::string dtype = "auto";  // auto | fp32 | bf16 | fp16
+};
+
+// Section 4.5: projection back to the atlas.
+struct ProjectionConfig {
+  std::string solver = "direct";  // direct (this project) | adam (reference)
+  int adam_steps = 200;
+  float lr = 1e-2f;
+  float beta1 = 0.9f;
+  float beta2 = 0.99f;
+  float eps = 1e-15f;
+  int mask_erosion = 5;
+  int mask_dilation = 25;
+  int blur_kernel = 21;
+  float blur_sigma = 16.f;
+  bool strict_projection = true;
+  float strict_mask_threshold = 0.5f;
+  float strict_z_tolerance = 0.2f;  // drop pixels where z + tol < z_cache
+};
+
+// Section 2 / 4.6: the atlas itself.
+struct AtlasConfig {
+  int texture_size = 1024;
+  int gutter = 4;             // texels between charts (unwrap) and padding width (export)
+  std::string fill = "mean";  // never-painted texels: mean painted colour
+};
+
+struct MethodConfig {
+  GeometryConfig geometry;
+  CameraConfig camera;
+  TrimapConfig trimap;
+  CropConfig crop;
+  GuideConfig guide;
+  ProjectionConfig projection;
+  AtlasConfig atlas;
+};
+
+void to_json(nlohmann::json& j, const MethodConfig& c);
+// Missing keys keep their defaults; unknown keys are an error (a typo must not be ignored).
+void from_json(const nlohmann::json& j, MethodConfig& c);
+
+// Loads a JSON config file (YAML is accepted in its JSON-compatible flow subset only).
+MethodConfig load_method_config(const std::string& path);
+std::string method_config_to_string(const MethodConfig& c);
+
+}  // namespace texture

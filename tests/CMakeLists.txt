@@ -1,0 +1,38 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Test support: paths to the source tree, the shared fixtures and the built CLI.
+add_library(texture_test_support STATIC support/test_support.cpp)
+target_include_directories(texture_test_support PUBLIC "${CMAKE_SOURCE_DIR}/src" "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(texture_test_support PUBLIC GTest::gtest texture_core)
+target_compile_definitions(texture_test_support PUBLIC
+  TEXTURE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  TEXTURE_SHARED_DIR="${TEXTURE_SHARED_DIR}"
+  TEXTURE_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  TEXTURE_CLI="$<TARGET_FILE:texture>")
+
+# One test executable per layer: tests/LAYER/*_test.cpp -> texture_LAYER_tests.
+function(texture_tests layer)
+  file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cpp")
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(texture_${layer}_tests ${sources})
+  target_link_libraries(texture_${layer}_tests PRIVATE texture_${layer} texture_test_support GTest::gtest_main)
+  add_dependencies(texture_${layer}_tests texture)
+  gtest_discover_tests(texture_${layer}_tests DISCOVERY_TIMEOUT 120
+                       PROPERTIES TIMEOUT 900 LABELS ${layer})
+endfunction()
+
+foreach(layer core geometry image io atlas render diffusion paint transfer)
+  texture_tests(${layer})
+endforeach()
+
+# CLI tests link the whole library (they call the `texture` binary and read its outputs).
+file(GLOB cli_test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*_test.cpp")
+if(cli_test_sources)
+  add_executable(texture_cli_tests ${cli_test_sources})
+  target_link_libraries(texture_cli_tests PRIVATE texture_transfer texture_test_support GTest::gtest_main)
+  add_dependencies(texture_cli_tests texture)
+  gtest_discover_tests(texture_cli_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS cli)
+endif()

@@ -47,7 +47,7 @@ here="$(cd "$(dirname "$0")/.." && pwd)"
 if [ ! -f "$here/.tools/node_modules/gltf-validator/package.json" ]; then
   echo "install-deps: installing the Khronos glTF validator (npm gltf-validator)"
   mkdir -p "$here/.tools"
-  (cd "$here/.tools" && npm install --silent --no-audit --no-fund gltf-validator@2 >/dev/null) ||
+  (cd "$here/.tools" && npm install --silent --no-audit --no-fund gltf-validator@2.0.0-dev.3.10 >/dev/null) ||
     echo "install-deps: warning: could not install gltf-validator; GLB validation tests will fail"
 fi
 echo "install-deps: done"

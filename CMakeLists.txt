@@ -3,9 +3,9 @@ project(texture_cpp VERSION 0.1.0 LANGUAGES CXX C)
 
 # texture.cpp: one library (a static library per layer, see docs/ARCHITECTURE.md) and the
 # `texture` CLI. Layers, bottom to top:
-#   core -> geometry, image -> io -> atlas, render -> paint (+ diffusion) -> transfer -> cli
-# diffusion is the only layer that includes libtorch headers in its public API; the paint
-# layer uses libtorch only in the translation units that run networks or autograd.
+#   core -> image -> geometry -> io -> atlas, render -> paint, diffusion -> pipeline -> transfer -> cli
+# diffusion is the only layer whose public API includes libtorch headers; paint uses libtorch
+# only inside the translation unit of the reference's Adam projection.
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -69,13 +69,16 @@ endfunction()
 texture_module(core DEPS nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(texture_core PUBLIC TEXTURE_VERSION="${PROJECT_VERSION}")
 texture_module(image DEPS texture_core texture_stb)
-texture_module(geometry DEPS texture_image Eigen3::Eigen)
+texture_module(geometry DEPS texture_image Eigen3::Eigen texture_spectra)
 texture_module(io DEPS texture_geometry texture_image texture_stb assimp::assimp ZLIB::ZLIB)
 texture_module(atlas DEPS texture_geometry)
 texture_module(render DEPS texture_geometry texture_image)
-texture_module(diffusion TORCH DEPS texture_core texture_image)
-texture_module(paint TORCH DEPS texture_render texture_atlas texture_io texture_diffusion)
-texture_module(transfer TORCH DEPS texture_paint texture_spectra)
+# paint: trimap, crop, projection. libtorch only for the reference's Adam projection path.
+texture_module(paint TORCH DEPS texture_render texture_atlas texture_io)
+texture_module(diffusion TORCH DEPS texture_core texture_image texture_io)
+# pipeline: the painting / editing loop that joins paint and diffusion.
+texture_module(pipeline TORCH DEPS texture_paint texture_diffusion)
+texture_module(transfer TORCH DEPS texture_pipeline)
 
 # The CLI: each src/cli/*.cpp registers its own subcommands (see src/cli/registry.h), so the
 # files are compiled straight into the executable (static registration survives linking).

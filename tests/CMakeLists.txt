@@ -19,12 +19,15 @@ function(texture_tests layer)
   endif()
   add_executable(texture_${layer}_tests ${sources})
   target_link_libraries(texture_${layer}_tests PRIVATE texture_${layer} texture_test_support GTest::gtest_main)
+  if(NOT layer MATCHES "^(core|image|geometry)$")
+    target_link_libraries(texture_${layer}_tests PRIVATE texture_io)  # tests load meshes / fixtures
+  endif()
   add_dependencies(texture_${layer}_tests texture)
   gtest_discover_tests(texture_${layer}_tests DISCOVERY_TIMEOUT 120
                        PROPERTIES TIMEOUT 900 LABELS ${layer})
 endfunction()
 
-foreach(layer core geometry image io atlas render diffusion paint transfer)
+foreach(layer core image geometry io atlas render paint diffusion pipeline transfer)
   texture_tests(${layer})
 endforeach()
 

@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "core/yaml_json.h"
 
 namespace texture {
 namespace {
@@ -174,10 +175,15 @@ void from_json(const nlohmann::json& j, MethodConfig& c) {
 MethodConfig load_method_config(const std::string& path) {
   const std::string text = read_file_text(path);
   nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    fail_file(path, std::string("not valid JSON: ") + e.what());
+  const bool yaml = path.size() > 5 && (path.substr(path.size() - 5) == ".yaml" || path.substr(path.size() - 4) == ".yml");
+  if (yaml) {
+    j = yaml_to_json(text, path);
+  } else {
+    try {
+      j = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+      fail_file(path, std::string("not valid JSON: ") + e.what());
+    }
   }
   MethodConfig c;
   try {

@@ -118,7 +118,7 @@ void to_json(nlohmann::json& j, const MethodConfig& c);
 // Missing keys keep their defaults; unknown keys are an error (a typo must not be ignored).
 void from_json(const nlohmann::json& j, MethodConfig& c);
 
-// Loads a JSON config file (YAML is accepted in its JSON-compatible flow subset only).
+// Loads a config file: JSON, or YAML when the name ends in .yaml / .yml.
 MethodConfig load_method_config(const std::string& path);
 std::string method_config_to_string(const MethodConfig& c);
 

@@ -80,3 +80,25 @@ TEST(FileUtil, DirectoriesAndMissingFilesAreClearErrors) {
 
 }  // namespace
 }  // namespace texture
+
+namespace texture {
+namespace {
+
+TEST(MethodConfig, LoadsYamlAndJsonFiles) {
+  const auto dir = test::temp_dir("config-files");
+  write_text_atomically(dir / "c.yaml", "guide:\n  seed: 42\n  prompt: \"a wooden elephant\"\n  use_inpainting: false\n"
+                                        "camera:\n  views:\n    - [0, 60, 1.5]\n    - {azimuth_deg: 90, polar_deg: 60, radius: 1.25}\n");
+  const MethodConfig y = load_method_config((dir / "c.yaml").string());
+  EXPECT_EQ(y.guide.seed, 42);
+  EXPECT_EQ(y.guide.prompt, "a wooden elephant");
+  EXPECT_FALSE(y.guide.use_inpainting);
+  ASSERT_EQ(y.camera.views.size(), 2u);
+  EXPECT_FLOAT_EQ(y.camera.views[1].radius, 1.25f);
+  write_text_atomically(dir / "bad.yaml", "guide: [unclosed\n");
+  EXPECT_THROW(load_method_config((dir / "bad.yaml").string()), Error);
+  write_text_atomically(dir / "c.json", R"({"atlas": {"texture_size": 512}})");
+  EXPECT_EQ(load_method_config((dir / "c.json").string()).atlas.texture_size, 512);
+}
+
+}  // namespace
+}  // namespace texture

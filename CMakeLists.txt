@@ -76,7 +76,9 @@ texture_module(atlas DEPS texture_geometry)
 texture_module(render DEPS texture_geometry texture_image)
 # paint: trimap, crop, projection. libtorch only for the reference's Adam projection path.
 texture_module(paint TORCH DEPS texture_render texture_atlas texture_io)
-texture_module(diffusion TORCH DEPS texture_core texture_image texture_io)
+# ICU: Unicode categories, case mapping and NFC for the CLIP tokenizer's text cleaning.
+find_package(ICU REQUIRED COMPONENTS uc)
+texture_module(diffusion TORCH DEPS texture_core texture_image texture_io ICU::uc)
 # pipeline: the painting / editing loop that joins paint and diffusion.
 texture_module(pipeline TORCH DEPS texture_paint texture_diffusion)
 texture_module(transfer TORCH DEPS texture_pipeline)
@@ -87,6 +89,9 @@ file(GLOB cli_sources CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/cli/*.cpp")
 add_executable(texture ${cli_sources})
 target_link_libraries(texture PRIVATE texture_transfer CLI11::CLI11 texture_warnings)
 target_include_directories(texture PRIVATE "${CMAKE_SOURCE_DIR}/src")
+# `texture demo` finds the bundled example here (or beside an installed binary).
+target_compile_definitions(texture PRIVATE TEXTURE_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+install(DIRECTORY examples/ DESTINATION share/texture/examples)
 install(TARGETS texture RUNTIME DESTINATION bin)
 
 if(TEXTURE_BUILD_TESTS)

@@ -113,6 +113,15 @@ void visit(AtlasConfig& c, Visit&& f) {
   f("gutter", c.gutter);
   f("fill", c.fill);
 }
+template <typename Visit>
+void visit(TransferConfig& c, Visit&& f) {
+  f("spectral_eigenpairs", c.spectral_eigenpairs);
+  f("spectral_low_band", c.spectral_low_band);
+  f("spectral_displacement", c.spectral_displacement);
+  f("axis_stretch", c.axis_stretch);
+  f("axis_squash", c.axis_squash);
+  f("augment_probability", c.augment_probability);
+}
 
 template <typename Section>
 nlohmann::json section_to_json(const Section& s) {
@@ -153,11 +162,12 @@ void to_json(nlohmann::json& j, const MethodConfig& c) {
                      {"trimap", section_to_json(c.trimap)},     {"crop", section_to_json(c.crop)},
                      {"guide", section_to_json(c.guide)},       {"projection", section_to_json(c.projection)},
                      {"atlas", section_to_json(c.atlas)}};
+  j["transfer"] = section_to_json(c.transfer);
 }
 
 void from_json(const nlohmann::json& j, MethodConfig& c) {
   if (!j.is_object()) fail("config: the top level must be an object");
-  static const char* sections[] = {"geometry", "camera", "trimap", "crop", "guide", "projection", "atlas"};
+  static const char* sections[] = {"geometry", "camera", "trimap", "crop", "guide", "projection", "atlas", "transfer"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool known = false;
     for (const char* s : sections) known = known || it.key() == s;
@@ -170,6 +180,7 @@ void from_json(const nlohmann::json& j, MethodConfig& c) {
   section_from_json(j, "guide", c.guide);
   section_from_json(j, "projection", c.projection);
   section_from_json(j, "atlas", c.atlas);
+  section_from_json(j, "transfer", c.transfer);
 }
 
 MethodConfig load_method_config(const std::string& path) {

@@ -104,6 +104,16 @@ struct AtlasConfig {
   std::string fill = "mean";  // never-painted texels: mean painted colour
 };
 
+// Section 5: texture transfer. Mesh augmentations of the source mesh (geometry/augment.h).
+struct TransferConfig {
+  int spectral_eigenpairs = 21;         // smallest of L phi = lambda M phi; the constant one is dropped
+  int spectral_low_band = 10;           // one of the first 10 kept eigenfunctions, one of the others
+  float spectral_displacement = 0.25f;  // radial displacement = this * (s1 phi_i + s2 phi_j)
+  float axis_stretch = 1.6f;            // one random axis
+  float axis_squash = 0.7f;             // another random axis
+  float augment_probability = 0.5f;     // each augmentation, independently, per rendered image
+};
+
 struct MethodConfig {
   GeometryConfig geometry;
   CameraConfig camera;
@@ -112,6 +122,7 @@ struct MethodConfig {
   GuideConfig guide;
   ProjectionConfig projection;
   AtlasConfig atlas;
+  TransferConfig transfer;
 };
 
 void to_json(nlohmann::json& j, const MethodConfig& c);

@@ -86,4 +86,13 @@ class SafetensorsWriter {
 // target calls this directly.
 void validate_safetensors_header(const std::string& json_text, std::size_t data_size);
 
+// A whole file image already in memory (8-byte length, header, data), validated exactly as
+// SafetensorsFile::open does (open() maps the file and calls this). The views point into
+// `bytes`; `what` names the source in error messages.
+struct SafetensorsContents {
+  std::vector<TensorView> tensors;  // in data order
+  std::map<std::string, std::string> metadata;
+};
+SafetensorsContents parse_safetensors(const std::uint8_t* bytes, std::size_t size, const std::string& what);
+
 }  // namespace texture

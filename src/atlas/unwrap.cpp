@@ -1,0 +1,251 @@
+#include "atlas/unwrap.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <cmath>
+#include <numeric>
+#include <thread>
+#include <unordered_map>
+
+#include "atlas/atlas_stats.h"
+#include "atlas/charts.h"
+#include "atlas/lscm.h"
+#include "atlas/pack.h"
+#include "core/error.h"
+
+namespace texture {
+
+namespace {
+
+using atlas::ChartMesh;
+using atlas::Surface;
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A flattened chart: its faces (mesh indices), each corner's chart vertex, the 2D points.
+struct FlatChart {
+  std::vector<int> faces;
+  std::vector<Eigen::Vector3i> triangles;  // chart vertex per corner
+  std::vector<Eigen::Vector2d> uv;
+};
+
+int find_root(std::vector<int>& parent, int i) {
+  while (parent[i] != i) {
+    parent[i] = parent[parent[i]];
+    i = parent[i];
+  }
+  return i;
+}
+
+// The chart as its own mesh: corners are merged only across edges the chart's faces share,
+// so non-manifold vertices and vertices where the chart touches itself are split.
+ChartMesh chart_mesh(const Surface& surface, const std::vector<int>& faces, std::vector<Eigen::Vector3i>* tris) {
+  const int n = static_cast<int>(faces.size());
+  std::unordered_map<int, int> local;
+  local.reserve(2 * static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) local.emplace(faces[i], i);
+  std::vector<int> parent(3 * static_cast<size_t>(n));
+  std::iota(parent.begin(), parent.end(), 0);
+  auto unite = [&](int a, int b) {
+    a = find_root(parent, a), b = find_root(parent, b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  };
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const int g = surface.neighbor[faces[i]][k];
+      if (g < 0) continue;
+      const auto it = local.find(g);
+      if (it == local.end()) continue;
+      const int j = it->second, l = surface.neighbor_edge[faces[i]][k];
+      // Edge k of i runs v_k -> v_k+1; edge l of j runs the other way.
+      unite(3 * i + k, 3 * j + (l + 1) % 3);
+      unite(3 * i + (k + 1) % 3, 3 * j + l);
+    }
+  ChartMesh m;
+  std::vector<int> vertex_of_root(parent.size(), -1);
+  tris->assign(n, Eigen::Vector3i::Zero());
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const int r = find_root(parent, 3 * i + k);
+      if (vertex_of_root[r] < 0) {
+        vertex_of_root[r] = static_cast<int>(m.positions.size());
+        m.positions.push_back(surface.mesh->positions[surface.mesh->faces[faces[i]][k]].cast<double>());
+      }
+      (*tris)[i][k] = vertex_of_root[r];
+    }
+  m.triangles = *tris;
+  return m;
+}
+
+// One face on its own, laid out isometrically (always valid).
+FlatChart single_face(const Surface& surface, int face) {
+  FlatChart c;
+  c.faces = {face};
+  c.triangles = {Eigen::Vector3i(0, 1, 2)};
+  const auto& f = surface.mesh->faces[face];
+  const Eigen::Vector3d p0 = surface.mesh->positions[f[0]].cast<double>(),
+                        p1 = surface.mesh->positions[f[1]].cast<double>(),
+                        p2 = surface.mesh->positions[f[2]].cast<double>();
+  const Eigen::Vector3d e1 = p1 - p0, e2 = p2 - p0;
+  const Eigen::Vector3d ax = e1.normalized(), ay = e1.cross(e2).cross(e1).normalized();
+  c.uv = {Eigen::Vector2d(0, 0), Eigen::Vector2d(e1.norm(), 0), Eigen::Vector2d(e2.dot(ax), e2.dot(ay))};
+  return c;
+}
+
+// Flattens a chart; a chart that folds or stretches too much is cut into smaller charts
+// (a tighter normal cone) and each is flattened again.
+void flatten_or_split(const Surface& surface, const std::vector<int>& faces, double angle,
+                      const UnwrapOptions& options, std::vector<FlatChart>* out) {
+  if (faces.size() == 1) {
+    out->push_back(single_face(surface, faces[0]));
+    return;
+  }
+  FlatChart chart;
+  const ChartMesh m = chart_mesh(surface, faces, &chart.triangles);
+  bool has_border = false;
+  const double curvature = atlas::interior_total_curvature(m, &has_border);
+  if (has_border && curvature <= options.max_chart_curvature && atlas::lscm_flatten(m, &chart.uv)) {
+    const atlas::ChartDistortion d = atlas::measure_chart(m, chart.uv);
+    const bool crossing = atlas::border_self_intersects(m, chart.uv);
+    if (getenv("ATLAS_DEBUG") && faces.size() > 20) fprintf(stderr, "chart %zu faces: flipped %d l2 %.4f crossing %d\n", faces.size(), d.flipped, d.stretch_l2, crossing);
+    if (d.flipped == 0 && d.stretch_l2 <= options.max_chart_stretch && !crossing) {
+      if (d.orientation < 0)  // mirrored as a whole: mirror back so every chart faces up
+        for (auto& p : chart.uv) p.x() = -p.x();
+      chart.faces = faces;
+      out->push_back(std::move(chart));
+      return;
+    }
+  }
+  // Cut in two compact halves and flatten each again (a half of a failing chart is closer
+  // to developable, and two halves cost one seam rather than a fragmented region).
+  const std::vector<int> label = atlas::split_in_two(surface, faces);
+  std::vector<int> parts[3];
+  for (size_t i = 0; i < faces.size(); ++i) parts[label[i]].push_back(faces[i]);
+  if (parts[0].size() == faces.size()) {  // cannot split (should not happen for 2+ faces)
+    for (int f : faces) out->push_back(single_face(surface, f));
+    return;
+  }
+  for (const auto& part : parts)
+    if (!part.empty()) flatten_or_split(surface, part, angle, options, out);
+}
+
+void check_options(const UnwrapOptions& o) {
+  if (o.resolution < 8 || o.resolution > 16384) fail("unwrap: resolution must be in [8, 16384]");
+  if (o.gutter < 0 || o.gutter > o.resolution / 8) fail("unwrap: gutter must be in [0, resolution / 8]");
+  if (!(o.max_normal_deviation_deg > 0 && o.max_normal_deviation_deg < 180))
+    fail("unwrap: max_normal_deviation_deg must be in (0, 180)");
+  if (!(o.max_chart_curvature > 0)) fail("unwrap: max_chart_curvature must be positive");
+  if (!(o.max_chart_stretch >= 1)) fail("unwrap: max_chart_stretch must be at least 1");
+  if (o.threads < 0) fail("unwrap: threads must not be negative");
+}
+
+}  // namespace
+
+UnwrapStats unwrap(Mesh& mesh, const UnwrapOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  check_options(options);
+  if (mesh.faces.empty()) fail("unwrap: mesh has no faces");
+  const Surface surface = atlas::build_surface(mesh);
+  const int nf = static_cast<int>(mesh.faces.size());
+
+  std::vector<int> usable;
+  for (int f = 0; f < nf; ++f)
+    if (surface.usable[f]) usable.push_back(f);
+  const double angle = options.max_normal_deviation_deg * kPi / 180.0;
+  int count = 0;
+  const std::vector<int> label = atlas::grow_charts(surface, usable, angle, &count);
+  std::vector<std::vector<int>> initial(count);
+  for (size_t i = 0; i < usable.size(); ++i) initial[label[i]].push_back(usable[i]);
+
+  // Charts flatten independently; each worker writes only its own slots, so the result does
+  // not depend on the thread count or scheduling.
+  if (getenv("ATLAS_DEBUG")) {
+    std::vector<int> sizes;
+    for (auto& c : initial) sizes.push_back(c.size());
+    std::sort(sizes.rbegin(), sizes.rend());
+    fprintf(stderr, "initial charts %d:", count);
+    for (size_t i = 0; i < sizes.size(); ++i) if (i < 40 || i % 20 == 0) fprintf(stderr, " %d", sizes[i]);
+    fprintf(stderr, "\n");
+  }
+  std::vector<std::vector<FlatChart>> flat(count);
+  int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::max(1, std::min(threads, count));
+  std::atomic<int> next{0};
+  std::vector<std::exception_ptr> errors(threads);
+  auto work = [&](int worker) {
+    try {
+      for (int c; (c = next.fetch_add(1)) < count;) flatten_or_split(surface, initial[c], angle, options, &flat[c]);
+    } catch (...) {
+      errors[worker] = std::current_exception();
+      next = count;  // the others stop after their current chart
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+  work(0);
+  for (auto& t : pool) t.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+
+  std::vector<FlatChart> charts;
+  for (auto& list : flat)
+    for (auto& c : list) charts.push_back(std::move(c));
+
+  // Common density: scale each chart so its 2D area equals its 3D area.
+  std::vector<atlas::PackChart> pack(charts.size());
+  for (size_t c = 0; c < charts.size(); ++c) {
+    double a2 = 0, a3 = 0;
+    for (size_t i = 0; i < charts[c].faces.size(); ++i) {
+      const auto& t = charts[c].triangles[i];
+      const Eigen::Vector2d e1 = charts[c].uv[t[1]] - charts[c].uv[t[0]], e2 = charts[c].uv[t[2]] - charts[c].uv[t[0]];
+      a2 += 0.5 * std::abs(e1.x() * e2.y() - e1.y() * e2.x());
+      a3 += surface.areas[charts[c].faces[i]];
+    }
+    const double s = a2 > 0 ? std::sqrt(a3 / a2) : 1.0;
+    pack[c].points = charts[c].uv;
+    for (auto& p : pack[c].points) p *= s;
+    pack[c].triangles = charts[c].triangles;
+  }
+  atlas::pack_charts(pack, options.resolution, options.gutter);
+
+  mesh.uvs.clear();
+  mesh.uv_faces.assign(nf, Eigen::Vector3i(-1, -1, -1));
+  std::vector<int> uv_of_position(mesh.positions.size(), -1);
+  for (size_t c = 0; c < charts.size(); ++c) {
+    const int base = static_cast<int>(mesh.uvs.size());
+    for (const auto& p : pack[c].points) mesh.uvs.push_back(p.cast<float>());
+    for (size_t i = 0; i < charts[c].faces.size(); ++i) {
+      const int f = charts[c].faces[i];
+      mesh.uv_faces[f] = charts[c].triangles[i].array() + base;
+      for (int k = 0; k < 3; ++k)
+        if (uv_of_position[mesh.faces[f][k]] < 0) uv_of_position[mesh.faces[f][k]] = mesh.uv_faces[f][k];
+    }
+  }
+  // Degenerate faces (repeated vertices, zero area) cover no texel: all three corners go to
+  // one UV point, a chart vertex of one of their positions when there is one.
+  int fallback = -1;
+  for (int f = 0; f < nf; ++f) {
+    if (surface.usable[f]) continue;
+    int uv = -1;
+    for (int k = 0; k < 3 && uv < 0; ++k) uv = uv_of_position[mesh.faces[f][k]];
+    if (uv < 0) {
+      if (fallback < 0) {
+        fallback = static_cast<int>(mesh.uvs.size());
+        mesh.uvs.emplace_back(0.f, 0.f);
+      }
+      uv = fallback;
+    }
+    mesh.uv_faces[f] = Eigen::Vector3i(uv, uv, uv);
+  }
+
+  UnwrapStats stats = atlas::measure_atlas(mesh, options.resolution);
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return stats;
+}
+
+}  // namespace texture

@@ -1,0 +1,46 @@
+// UV atlas generation for meshes without UVs (issue 4; METHOD.md section 2, where the
+// reference calls xatlas). Three steps, each in its own file:
+//   charts.h  -- segmentation into nearly developable charts (region growing on normals),
+//   lscm.h    -- per-chart conformal parameterisation (LSCM, Levy et al. 2002),
+//   pack.h    -- rotation to the minimum-area box and texel-accurate packing with a gutter.
+// atlas_stats.h measures the result the way /work/shared/tools/uvcheck.py does.
+#pragma once
+
+#include "core/method_config.h"
+#include "geometry/mesh.h"
+
+namespace texture {
+
+struct UnwrapOptions {
+  int resolution = MethodConfig().atlas.texture_size;  // square atlas side in texels
+  int gutter = MethodConfig().atlas.gutter;            // empty texels between charts
+  // Segmentation: a face joins a chart only while its normal stays within this angle of the
+  // chart's mean normal (the normal cone bounds the chart's curvature, hence its stretch).
+  double max_normal_deviation_deg = 45.0;
+  // A chart whose parameterisation exceeds this area-weighted L2 stretch (Sander 2001, with
+  // the chart's own area normalisation) is split and parameterised again.
+  double max_chart_stretch = 1.10;
+  // Charts whose interior total absolute Gaussian curvature (radians) exceeds this are split
+  // without trying to flatten them (a spherical cap of half-angle 75 degrees holds 4.6; its
+  // conformal map already stretches more than max_chart_stretch allows).
+  double max_chart_curvature = 8.0;
+  int threads = 0;  // 0 = std::thread::hardware_concurrency()
+};
+
+struct UnwrapStats {
+  int charts = 0;
+  double utilization = 0;  // covered texel centres / all texels
+  double stretch_l2 = 0;   // area-weighted L2 stretch, whole atlas normalised to 3D area
+  double stretch_max = 0;  // 99th percentile of the per-face largest singular value
+  double overlap = 0;      // texel centres covered by 2+ faces / covered texel centres
+  double seconds = 0;      // wall time of unwrap()
+  int flipped_faces = 0;   // faces whose UV orientation disagrees with their chart
+  int faces = 0;
+};
+
+// Computes UVs for `mesh` (fills mesh.uvs and mesh.uv_faces; positions and faces unchanged,
+// faces are never reordered). Deterministic: the same mesh and options give the same atlas,
+// whatever the thread count. Throws Error on invalid options or indices out of range.
+UnwrapStats unwrap(Mesh& mesh, const UnwrapOptions& options = {});
+
+}  // namespace texture

@@ -1,0 +1,143 @@
+#include "cli/paint_options.h"
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/file_util.h"
+#include "image/image_io.h"
+#include "render/camera.h"
+
+namespace texture::cli {
+
+void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_output) {
+  if (with_mesh_and_output) {
+    cmd.add_option("mesh", o.mesh, "Mesh to paint (OBJ, PLY, OFF, STL, glTF, GLB)")->required();
+    cmd.add_option("-o,--output", o.run_dir, "Run folder (outputs, checkpoints)");
+    cmd.add_option("--resume", o.resume_dir, "Continue the interrupted run in this folder");
+  }
+  cmd.add_option("--prompt", o.prompt, "Text prompt (guide.prompt); the view direction is appended");
+  cmd.add_option("--negative-prompt", o.negative_prompt, "Negative prompt (guide.negative_prompt)");
+  cmd.add_option("--depth-model", o.depth_model, "Depth model: diffusers folder or Hugging Face repo id (cache)")
+      ->capture_default_str();
+  cmd.add_option("--inpaint-model", o.inpaint_model, "Inpainting model: folder or repo id")->capture_default_str();
+  cmd.add_option("--seed", o.seed, "Seed (guide.seed)");
+  cmd.add_option("--steps", o.steps, "Diffusion steps (guide.num_inference_steps; PNDM runs steps+1 iterations)");
+  cmd.add_option("--guidance", o.guidance, "Classifier-free guidance scale (guide.guidance_scale)");
+  cmd.add_option("--scheduler", o.scheduler, "pndm | ddim | dpmsolver++ (guide.scheduler)");
+  cmd.add_option("--views", o.views, "View list 'AZ,POLAR,R;AZ,POLAR,R;...' or a file with one view per line");
+  cmd.add_option("--texture-size", o.texture_size, "Atlas size in texels (atlas.texture_size)");
+  cmd.add_option("--render-size", o.render_size, "Render size in pixels (camera.render_size)");
+  cmd.add_option("--background", o.background, "Background: an image, or a colour (white, #RRGGBB, R,G,B)");
+  cmd.add_option("--config", o.config_file, "Config file (JSON or YAML) with MethodConfig keys");
+  cmd.add_option("--mode", o.mode, "Ablation: naive | keep | inpaint | full (guide.mode)");
+  cmd.add_option("--dtype", o.dtype, "auto | fp32 | bf16 | fp16 (guide.dtype)");
+  cmd.add_option("--solver", o.solver, "Projection solver: direct | adam (projection.solver)");
+  cmd.add_option("--up", o.up, "Up axis of the input mesh: y | z")->check(CLI::IsMember({"y", "z"}));
+  cmd.add_flag("--unwrap", o.unwrap, "Compute a new UV atlas even if the mesh has UVs");
+  cmd.add_option("--turntable-frames", o.turntable_frames, "Frames of the turntable (0 = none)");
+  cmd.add_flag("--no-view-images", o.no_view_images, "Do not write views/NN/*.png");
+  cmd.add_flag("-q,--quiet", o.quiet, "No progress output");
+  cmd.add_option("--stop-after", o.stop_after, "Stop after this many views (as if interrupted; for testing)");
+}
+
+bool parse_color(const std::string& text, std::array<float, 3>& rgb) {
+  if (text == "white") return rgb = {1, 1, 1}, true;
+  if (text == "black") return rgb = {0, 0, 0}, true;
+  if (text == "green") return rgb = {0, 0.8f, 0}, true;  // the reference's use_background_color
+  if (text == "grey" || text == "gray") return rgb = {0.5f, 0.5f, 0.5f}, true;
+  if (text.size() == 7 && text[0] == '#') {
+    for (int c = 0; c < 3; ++c) {
+      const std::string hex = text.substr(1 + 2 * c, 2);
+      char* end = nullptr;
+      const long v = std::strtol(hex.c_str(), &end, 16);
+      if (*end != '\0') return false;
+      rgb[c] = static_cast<float>(v) / 255.f;
+    }
+    return true;
+  }
+  std::stringstream ss(text);
+  std::string part;
+  std::vector<float> values;
+  while (std::getline(ss, part, ',')) {
+    try {
+      size_t used = 0;
+      values.push_back(std::stof(part, &used));
+      if (used != part.size()) return false;
+    } catch (const std::exception&) {
+      return false;
+    }
+  }
+  if (values.size() != 3) return false;
+  const bool bytes = values[0] > 1 || values[1] > 1 || values[2] > 1;
+  for (int c = 0; c < 3; ++c) {
+    if (values[c] < 0 || values[c] > 255) return false;
+    rgb[c] = bytes ? values[c] / 255.f : values[c];
+  }
+  return true;
+}
+
+std::vector<ViewSpec> parse_view_list(const std::string& text) {
+  std::string list = text;
+  if (std::filesystem::is_regular_file(text)) {
+    list.clear();
+    std::stringstream file(read_file_text(text));
+    std::string line;
+    while (std::getline(file, line)) {
+      const auto hash = line.find('#');
+      if (hash != std::string::npos) line.resize(hash);
+      line.erase(0, line.find_first_not_of(" \t\r"));
+      line.erase(line.find_last_not_of(" \t\r") + 1);
+      if (!line.empty()) list += (list.empty() ? "" : ";") + line;
+    }
+  }
+  std::vector<ViewSpec> views;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ';'))
+    if (!item.empty()) views.push_back(parse_view_spec(item));
+  if (views.empty()) fail("--views " + text + ": no views");
+  return views;
+}
+
+MethodConfig resolve_paint_config(const PaintCliOptions& o) {
+  MethodConfig c = o.config_file.empty() ? MethodConfig{} : load_method_config(o.config_file);
+  if (o.prompt) c.guide.prompt = *o.prompt;
+  if (o.negative_prompt) c.guide.negative_prompt = *o.negative_prompt;
+  if (o.mode) c.guide.mode = *o.mode;
+  if (o.dtype) c.guide.dtype = *o.dtype;
+  if (o.solver) c.projection.solver = *o.solver;
+  if (o.scheduler) c.guide.scheduler = *o.scheduler;
+  if (o.seed) c.guide.seed = *o.seed;
+  if (o.steps) c.guide.num_inference_steps = *o.steps;
+  if (o.guidance) c.guide.guidance_scale = *o.guidance;
+  if (o.texture_size) c.atlas.texture_size = *o.texture_size;
+  if (o.render_size) c.camera.render_size = *o.render_size;
+  if (!o.views.empty()) c.camera.views = parse_view_list(o.views);
+
+  parse_paint_mode(c.guide.mode);  // validates
+  if (c.projection.solver != "direct" && c.projection.solver != "adam")
+    fail("--solver " + c.projection.solver + ": expected direct or adam");
+  if (c.guide.num_inference_steps < 1 || c.guide.num_inference_steps > 1000)
+    fail("--steps must be between 1 and 1000");
+  const int t = c.atlas.texture_size;
+  if (t < 16 || t > 8192 || (t & (t - 1)) != 0) fail("--texture-size must be a power of two in [16, 8192]");
+  if (c.camera.render_size < 32 || c.camera.render_size > 8192) fail("--render-size must be in [32, 8192]");
+  return c;
+}
+
+PainterOptions painter_options(const PaintCliOptions& o, const MethodConfig& config) {
+  PainterOptions p;
+  if (!o.background.empty()) {
+    std::array<float, 3> rgb;
+    if (parse_color(o.background, rgb))
+      p.background_color = rgb;
+    else
+      p.background_image = load_image_rgb(o.background);
+  }
+  return p;
+}
+
+}  // namespace texture::cli

@@ -1,0 +1,49 @@
+// Options shared by `texture paint`, `texture edit` and `texture demo`. Each flag is a key of
+// MethodConfig (core/method_config.h): a --config file is read first, flags given on the
+// command line override it, and the effective config is saved into the run folder.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/method_config.h"
+#include "pipeline/painter.h"
+
+namespace CLI {
+class App;
+}
+
+namespace texture::cli {
+
+struct PaintCliOptions {
+  std::string mesh;
+  std::string run_dir;
+  std::string resume_dir;
+  std::string config_file;
+  std::string depth_model = "stabilityai/stable-diffusion-2-depth";
+  std::string inpaint_model = "stabilityai/stable-diffusion-2-inpainting";
+  std::string up = "y";
+  std::string background;  // IMAGE path or COLOR
+  std::string views;       // "AZ,POLAR,R;..." or a file with one view per line
+  bool unwrap = false;
+  bool no_view_images = false;
+  bool quiet = false;
+  int stop_after = -1;
+  int turntable_frames = 8;
+  // Config overrides (set only when given).
+  std::optional<std::string> prompt, negative_prompt, mode, dtype, solver, scheduler;
+  std::optional<long long> seed;
+  std::optional<int> steps, texture_size, render_size;
+  std::optional<float> guidance;
+};
+
+void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_output = true);
+// Config file + overrides; validates values a user can get wrong.
+MethodConfig resolve_paint_config(const PaintCliOptions& o);
+// "white", "#RRGGBB", "R,G,B" (0-1 or 0-255) -> colour; anything else is an image path.
+bool parse_color(const std::string& text, std::array<float, 3>& rgb);
+std::vector<ViewSpec> parse_view_list(const std::string& text);
+PainterOptions painter_options(const PaintCliOptions& o, const MethodConfig& config);
+
+}  // namespace texture::cli

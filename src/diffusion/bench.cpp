@@ -1,0 +1,234 @@
+#include "diffusion/bench.h"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+
+#include <ATen/ATen.h>
+#include <nlohmann/json.hpp>
+#include <torch/utils.h>
+
+#include "core/error.h"
+#include "diffusion/attention.h"
+#include "diffusion/clip_text.h"
+#include "diffusion/runtime.h"
+#include "diffusion/tiny_model.h"
+#include "diffusion/unet.h"
+#include "diffusion/vae.h"
+#include "diffusion/weights.h"
+
+namespace texture::diffusion {
+namespace {
+
+using clock_type = std::chrono::steady_clock;
+double seconds_since(clock_type::time_point t0) {
+  return std::chrono::duration<double>(clock_type::now() - t0).count();
+}
+
+template <class F>
+BenchRow time_calls(const std::string& label, const BenchOptions& o, F&& call) {
+  BenchRow row;
+  row.label = label;
+  {
+    FlopCounter counter;
+    call();  // the first call is also the warm-up; it counts the FLOPs
+    row.gflop = counter.flops() / 1e9;
+  }
+  for (int i = 1; i < o.warmup; ++i) call();
+  for (int i = 0; i < std::max(1, o.repeat); ++i) {
+    const auto t0 = clock_type::now();
+    call();
+    row.times_s.push_back(seconds_since(t0));
+  }
+  auto sorted = row.times_s;
+  std::sort(sorted.begin(), sorted.end());
+  row.median_s = sorted[sorted.size() / 2];
+  if (sorted.size() % 2 == 0) row.median_s = 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+  row.min_s = sorted.front();
+  return row;
+}
+
+std::string size_label(const BenchOptions& o) {
+  return o.model_dirs.empty() ? (o.full_size ? "full" : "tiny") : "folder";
+}
+
+void note_model(BenchReport& r, const torch::nn::Module& m) {
+  const auto s = model_size(m);
+  r.parameters += s.parameters;
+  r.model_gb += double(s.bytes) / 1e9;
+}
+
+}  // namespace
+
+double peak_rss_gb() {
+  struct rusage u {};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) * 1024.0 / 1e9;  // ru_maxrss is in KiB on Linux
+}
+
+BenchReport run_bench(const BenchOptions& o) {
+  BenchReport r;
+  r.options = o;
+  r.threads = init_torch_runtime(o.threads);
+  const c10::Device device = choose_device(o.device);
+  const auto dtype = parse_dtype(o.dtype, device);
+  r.dtype = dtype_label(dtype);
+  r.device = device.str();
+  torch::NoGradGuard no_grad;
+  set_attention_tiling({o.query_block, o.key_block});
+  const auto opts = at::TensorOptions().dtype(dtype).device(device);
+  const std::string tag = r.dtype + " " + size_label(o);
+  const std::string dir = o.model_dirs.empty() ? std::string() : o.model_dirs.front();
+  auto t_setup = clock_type::now();
+
+  if (o.what == "unet") {
+    UNet2DConditionModel unet{nullptr};
+    if (!dir.empty())
+      unet = load_unet(dir + "/unet", dtype, device);
+    else
+      unet = random_unet(random_unet_config(ModelKind::Depth, o.full_size), dtype, 0);
+    if (!device.is_cpu()) unet->to(device);
+    r.setup_s = seconds_since(t_setup);
+    note_model(r, *unet);
+    const auto& c = unet->config();
+    const auto L = o.latent_size;
+    auto sample = at::randn({2, c.in_channels, L, L}, at::TensorOptions().dtype(at::kFloat)).to(opts);
+    auto ehs = at::randn({2, 77, c.cross_attention_dim}, at::TensorOptions().dtype(at::kFloat)).to(opts);
+    auto t = at::full({1}, 500, at::TensorOptions().dtype(at::kLong));
+    r.rows.push_back(time_calls("unet " + tag + " B2 " + std::to_string(L) + "x" + std::to_string(L) + " seq77", o,
+                                [&] { unet->forward(sample, t, ehs); }));
+  } else if (o.what == "vae-encode" || o.what == "vae-decode") {
+    AutoencoderKL vae{nullptr};
+    if (!dir.empty())
+      vae = load_vae(dir + "/vae", dtype, device);
+    else
+      vae = random_vae(random_vae_config(o.full_size), dtype, 0);
+    if (!device.is_cpu()) vae->to(device);
+    r.setup_s = seconds_since(t_setup);
+    note_model(r, *vae);
+    const auto f = vae->downsample_factor();
+    const auto L = o.latent_size;
+    if (o.what == "vae-encode") {
+      auto x = (at::rand({1, vae->config().in_channels, L * f, L * f}) * 2 - 1).to(opts);
+      r.rows.push_back(time_calls("vae-encode " + tag + " " + std::to_string(L * f) + "x" + std::to_string(L * f), o,
+                                  [&] { vae->encode(x); }));
+    } else {
+      auto z = at::randn({1, vae->config().latent_channels, L, L}).to(opts);
+      r.rows.push_back(time_calls("vae-decode " + tag + " latent " + std::to_string(L) + "x" + std::to_string(L), o,
+                                  [&] { vae->decode(z); }));
+    }
+  } else if (o.what == "text-encoder") {
+    CLIPTextModel te{nullptr};
+    if (!dir.empty())
+      te = load_clip_text(dir + "/text_encoder", dtype, device);
+    else
+      te = random_text_encoder(random_text_config(o.full_size, static_cast<std::int64_t>(tiny_vocabulary().tokens.size())),
+                               dtype, 0);
+    if (!device.is_cpu()) te->to(device);
+    r.setup_s = seconds_since(t_setup);
+    note_model(r, *te);
+    auto ids = at::randint(0, std::min<std::int64_t>(te->config().vocab_size, 400), {2, 77},
+                           at::TensorOptions().dtype(at::kLong)).to(device);
+    r.rows.push_back(time_calls("text-encoder " + tag + " B2 seq77", o, [&] { te->forward(ids); }));
+  } else if (o.what == "attention") {
+    // The UNet's largest self-attention (first level at a 64x64 latent, batch 2) with the
+    // head layout of the configuration, for each tiling: how the defaults were chosen.
+    const auto c = random_unet_config(ModelKind::Depth, o.full_size);
+    const std::int64_t heads = c.attention_heads[0], C = c.block_out_channels[0];
+    const std::int64_t N = o.latent_size * o.latent_size;
+    auto q = at::randn({2, N, C}).to(opts), k = at::randn({2, N, C}).to(opts), v = at::randn({2, N, C}).to(opts);
+    const double scale = 1.0 / std::sqrt(double(C / heads));
+    r.setup_s = seconds_since(t_setup);
+    std::vector<AttentionTiling> tilings;
+    if (o.query_block > 0 || o.key_block > 0)
+      tilings.push_back({o.query_block, o.key_block});
+    else
+      tilings = {{64, N}, {128, N}, {256, N}, {512, N}, {256, 1024}, {256, 2048}, {128, 1024}};
+    const std::string shape = "B2 N" + std::to_string(N) + " H" + std::to_string(heads) + " D" + std::to_string(C / heads);
+    for (const auto& tl : tilings)
+      r.rows.push_back(time_calls("attention tiled " + r.dtype + " " + shape + " q" + std::to_string(tl.query_block) + " k" +
+                                      std::to_string(tl.key_block),
+                                  o, [&] { attention_tiled(q, k, v, heads, scale, tl); }));
+    r.rows.push_back(time_calls("attention reference " + r.dtype + " " + shape, o,
+                                [&] { attention_reference(q, k, v, heads, scale, false); }));
+    for (auto& row : r.rows) row.gflop = 4.0 * 2 * double(N) * double(N) * double(C) / 1e9;
+  } else if (o.what == "load") {
+    // Every network of a painting run, as the pipeline holds them: the first folder's UNet,
+    // VAE and text encoder, and the UNet of every further folder (the inpainting model).
+    if (o.model_dirs.empty()) fail("bench load: give the model folders with --model DIR [--model DIR2]");
+    std::vector<std::shared_ptr<torch::nn::Module>> keep;
+    auto t0 = clock_type::now();
+    for (std::size_t i = 0; i < o.model_dirs.size(); ++i) {
+      auto unet = load_unet(o.model_dirs[i] + "/unet", dtype, device);
+      note_model(r, *unet);
+      keep.push_back(unet.ptr());
+      if (i == 0) {
+        auto vae = load_vae(o.model_dirs[i] + "/vae", dtype, device);
+        note_model(r, *vae);
+        keep.push_back(vae.ptr());
+        auto te = load_clip_text(o.model_dirs[i] + "/text_encoder", dtype, device);
+        note_model(r, *te);
+        keep.push_back(te.ptr());
+      }
+    }
+    r.setup_s = seconds_since(t0);
+    BenchRow row;
+    row.label = "load " + r.dtype + " " + std::to_string(o.model_dirs.size()) + " UNet(s) + VAE + text encoder";
+    row.median_s = row.min_s = r.setup_s;
+    row.times_s = {r.setup_s};
+    r.rows.push_back(row);
+  } else {
+    fail("bench: unknown benchmark " + o.what +
+         " (expected unet, vae-encode, vae-decode, text-encoder, attention or load)");
+  }
+  r.peak_rss_gb = peak_rss_gb();
+  return r;
+}
+
+std::string bench_report_text(const BenchReport& r) {
+  std::string s;
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "device %s, dtype %s, %d threads; model %.1f M parameters (%.2f GB), set-up %.2f s\n",
+                r.device.c_str(), r.dtype.c_str(), r.threads, double(r.parameters) / 1e6, r.model_gb, r.setup_s);
+  s += buf;
+  for (const auto& row : r.rows) {
+    std::snprintf(buf, sizeof buf, "%-60s median %8.4f s  min %8.4f s", row.label.c_str(), row.median_s, row.min_s);
+    s += buf;
+    if (row.gflop > 0) {
+      std::snprintf(buf, sizeof buf, "  %8.1f GFLOP  %7.1f GFLOP/s", row.gflop, row.gflop / row.median_s);
+      s += buf;
+    }
+    s += "\n";
+  }
+  std::snprintf(buf, sizeof buf, "peak RSS %.2f GB\n", r.peak_rss_gb);
+  s += buf;
+  return s;
+}
+
+std::string bench_report_json(const BenchReport& r) {
+  nlohmann::json j;
+  j["benchmark"] = r.options.what;
+  j["dtype"] = r.dtype;
+  j["device"] = r.device;
+  j["threads"] = r.threads;
+  j["full_size"] = r.options.full_size;
+  j["model_dirs"] = r.options.model_dirs;
+  j["parameters"] = r.parameters;
+  j["model_gb"] = r.model_gb;
+  j["setup_s"] = r.setup_s;
+  j["peak_rss_gb"] = r.peak_rss_gb;
+  j["rows"] = nlohmann::json::array();
+  for (const auto& row : r.rows) {
+    nlohmann::json e = {{"label", row.label}, {"median_s", row.median_s}, {"min_s", row.min_s}, {"times_s", row.times_s}};
+    if (row.gflop > 0) {
+      e["gflop"] = row.gflop;
+      e["gflop_per_s"] = row.gflop / row.median_s;
+    }
+    j["rows"].push_back(e);
+  }
+  return j.dump(2) + "\n";
+}
+
+}  // namespace texture::diffusion

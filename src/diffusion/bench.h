@@ -1,0 +1,51 @@
+// `texture bench`: seconds per call of the networks on this machine (like llama.cpp's
+// llama-bench), with random weights of the tiny or the real SD2 sizes (no download) or a
+// model folder. The numbers recorded in docs/PERFORMANCE.md come from here.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace texture::diffusion {
+
+struct BenchOptions {
+  std::string what;             // unet | vae-encode | vae-decode | text-encoder | attention | load
+  std::string dtype = "auto";   // fp32 | bf16 | fp16 | auto
+  std::string device = "auto";  // auto | cpu | cuda
+  bool full_size = false;       // random weights of SD2's sizes (else the tiny sizes)
+  std::vector<std::string> model_dirs;  // load real folders instead (unet/, vae/, text_encoder/)
+  int repeat = 3;
+  int warmup = 1;
+  int threads = 0;               // 0: all cores
+  std::int64_t latent_size = 64;  // unet / vae-decode latent side; vae-encode uses 8x this
+  std::int64_t query_block = 0;  // attention tiling (0: automatic)
+  std::int64_t key_block = 0;
+};
+
+struct BenchRow {
+  std::string label;           // e.g. "unet bf16 full B2 64x64 seq77"
+  double median_s = 0;
+  double min_s = 0;
+  double gflop = 0;            // per call, 0 when unknown
+  std::vector<double> times_s;
+};
+
+struct BenchReport {
+  BenchOptions options;
+  std::string dtype;  // resolved
+  std::string device;
+  int threads = 0;
+  std::int64_t parameters = 0;
+  double model_gb = 0;
+  double setup_s = 0;  // building / loading the models
+  double peak_rss_gb = 0;
+  std::vector<BenchRow> rows;
+};
+
+BenchReport run_bench(const BenchOptions& o);
+std::string bench_report_text(const BenchReport& r);
+std::string bench_report_json(const BenchReport& r);
+double peak_rss_gb();  // getrusage ru_maxrss of this process
+
+}  // namespace texture::diffusion

@@ -1,0 +1,27 @@
+// Mesh import: OBJ (with vt, several materials, polygons), PLY (ascii / binary), OFF, STL
+// (ascii / binary), glTF 2.0 and GLB, read through assimp. Assimp is not safe on hostile input,
+// so each format is pre-validated (header counts against file size, GLB chunks, glTF accessors,
+// OBJ index ranges) before assimp sees it, and the result is validated afterwards (finite
+// coordinates, indices in range, at least one non-degenerate face). Every failure is a
+// texture::Error "PATH: problem".
+#pragma once
+
+#include <string>
+
+#include "geometry/mesh.h"
+
+namespace texture {
+
+struct MeshLoadOptions {
+  std::string up = "y";  // "y" | "z": "z" rotates a Z-up asset so that +Z becomes +Y
+  bool load_textures = true;  // load map_Kd / baseColorTexture images into Material
+};
+
+// Positions are welded by exact equality (assimp splits them at UV / normal seams), so that
+// topology statistics see the real surface; UVs keep their own index buffer.
+Mesh load_mesh(const std::string& path, const MeshLoadOptions& options = {});
+
+// The extensions load_mesh accepts (lower case, with the dot), for help texts.
+const char* supported_mesh_extensions();
+
+}  // namespace texture

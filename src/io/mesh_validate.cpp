@@ -1,0 +1,985 @@
+#include "io/mesh_validate.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/file_util.h"
+
+namespace fs = std::filesystem;
+
+namespace texture {
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+// ---------------------------------------------------------------- text helpers
+
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+
+// Lines of a text file, with 1-based numbers for messages.
+class LineReader {
+ public:
+  explicit LineReader(const Bytes& bytes, size_t start = 0)
+      : text_(reinterpret_cast<const char*>(bytes.data()), bytes.size()), pos_(start) {}
+  bool next(std::string_view& line) {
+    if (pos_ >= text_.size()) return false;
+    const size_t end = text_.find('\n', pos_);
+    const size_t stop = end == std::string_view::npos ? text_.size() : end;
+    line = text_.substr(pos_, stop - pos_);
+    pos_ = stop + 1;
+    ++number_;
+    return true;
+  }
+  size_t number() const { return number_; }
+  size_t remaining() const { return pos_ >= text_.size() ? 0 : text_.size() - pos_; }
+
+ private:
+  std::string_view text_;
+  size_t pos_ = 0;
+  size_t number_ = 0;
+};
+
+std::vector<std::string_view> split(std::string_view line) {
+  std::vector<std::string_view> tokens;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && is_space(line[i])) ++i;
+    const size_t start = i;
+    while (i < line.size() && !is_space(line[i])) ++i;
+    if (i > start) tokens.push_back(line.substr(start, i - start));
+  }
+  return tokens;
+}
+
+// strtod / strtoll need a terminated string; tokens longer than any sane number are invalid.
+bool parse_double(std::string_view token, double& value) {
+  char buffer[80];
+  if (token.empty() || token.size() >= sizeof(buffer)) return false;
+  std::memcpy(buffer, token.data(), token.size());
+  buffer[token.size()] = '\0';
+  char* end = nullptr;
+  value = std::strtod(buffer, &end);
+  return end == buffer + token.size();
+}
+
+bool parse_int(std::string_view token, long long& value) {
+  char buffer[32];
+  if (token.empty() || token.size() >= sizeof(buffer)) return false;
+  std::memcpy(buffer, token.data(), token.size());
+  buffer[token.size()] = '\0';
+  char* end = nullptr;
+  errno = 0;
+  value = std::strtoll(buffer, &end, 10);
+  return errno == 0 && end == buffer + token.size();
+}
+
+std::string at_line(size_t line) { return "line " + std::to_string(line) + ": "; }
+
+// Reads `count` finite coordinates from tokens[first...].
+void require_coordinates(const std::string& path, size_t line, const std::vector<std::string_view>& tokens,
+                         size_t first, size_t count, const char* what) {
+  if (tokens.size() < first + count)
+    fail_file(path, at_line(line) + what + " needs " + std::to_string(count) + " numbers");
+  for (size_t k = first; k < first + count; ++k) {
+    double v = 0;
+    if (!parse_double(tokens[k], v)) fail_file(path, at_line(line) + "'" + std::string(tokens[k]) + "' is not a number");
+    if (!std::isfinite(v)) fail_file(path, at_line(line) + what + " has a NaN or infinite coordinate");
+  }
+}
+
+// ---------------------------------------------------------------- OBJ
+
+struct ObjIndexKind {
+  const char* name;
+  long long count = 0;         // elements seen so far
+  long long max_positive = 0;  // largest positive reference (checked at the end: forward refs)
+  size_t max_line = 0;
+};
+
+}  // namespace
+
+void prevalidate_obj(const std::string& path, const Bytes& bytes) {
+  ObjIndexKind kinds[3] = {{"vertex"}, {"texture coordinate"}, {"normal"}};
+  size_t faces = 0;
+  LineReader reader(bytes);
+  std::string_view line;
+  while (reader.next(line)) {
+    const auto tokens = split(line);
+    if (tokens.empty() || tokens[0][0] == '#') continue;
+    const std::string_view key = tokens[0];
+    if (key == "v") {
+      require_coordinates(path, reader.number(), tokens, 1, 3, "vertex");
+      ++kinds[0].count;
+    } else if (key == "vt") {
+      require_coordinates(path, reader.number(), tokens, 1, 1, "texture coordinate");
+      ++kinds[1].count;
+    } else if (key == "vn") {
+      require_coordinates(path, reader.number(), tokens, 1, 3, "normal");
+      ++kinds[2].count;
+    } else if (key == "f" || key == "l" || key == "p") {
+      if (key == "f" && tokens.size() < 4)
+        fail_file(path, at_line(reader.number()) + "a face needs at least 3 vertices");
+      if (key == "f") ++faces;
+      for (size_t t = 1; t < tokens.size(); ++t) {
+        // v, v/vt, v//vn, v/vt/vn
+        std::string_view rest = tokens[t];
+        for (int k = 0; k < 3 && !rest.empty(); ++k) {
+          const size_t slash = rest.find('/');
+          const std::string_view part = rest.substr(0, slash);
+          rest = slash == std::string_view::npos ? std::string_view() : rest.substr(slash + 1);
+          if (part.empty()) {
+            if (k == 0) fail_file(path, at_line(reader.number()) + "face corner without a vertex index");
+            continue;
+          }
+          long long index = 0;
+          if (!parse_int(part, index))
+            fail_file(path, at_line(reader.number()) + "'" + std::string(part) + "' is not an index");
+          ObjIndexKind& kind = kinds[k];
+          if (index == 0) fail_file(path, at_line(reader.number()) + std::string(kind.name) + " index 0 (OBJ indices start at 1)");
+          if (index < 0 && -index > kind.count)
+            fail_file(path, at_line(reader.number()) + std::string(kind.name) + " index " + std::to_string(index) +
+                                " points before the first " + kind.name);
+          if (index > kind.max_positive) {
+            kind.max_positive = index;
+            kind.max_line = reader.number();
+          }
+        }
+      }
+    }
+  }
+  for (const auto& kind : kinds)
+    if (kind.max_positive > kind.count)
+      fail_file(path, at_line(kind.max_line) + std::string(kind.name) + " index " + std::to_string(kind.max_positive) +
+                          " is out of range (the file has " + std::to_string(kind.count) + ")");
+  if (kinds[0].count == 0) fail_file(path, "no vertices (not an OBJ file?)");
+  if (faces == 0) fail_file(path, "has vertices but no faces");
+  if (static_cast<std::uint64_t>(kinds[0].count) > kMaxMeshElements)
+    fail_file(path, "too many vertices");
+}
+
+// ---------------------------------------------------------------- OFF
+
+void prevalidate_off(const std::string& path, const Bytes& bytes) {
+  LineReader reader(bytes);
+  std::string_view line;
+  // Content lines: comments ('#' to the end of the line) and blank lines removed.
+  auto next_tokens = [&](std::vector<std::string_view>& tokens) {
+    while (reader.next(line)) {
+      const size_t hash = line.find('#');
+      tokens = split(hash == std::string_view::npos ? line : line.substr(0, hash));
+      if (!tokens.empty()) return true;
+    }
+    return false;
+  };
+  std::vector<std::string_view> tokens;
+  if (!next_tokens(tokens)) fail_file(path, "empty file (no OFF header)");
+  const std::string_view magic = tokens[0];
+  if (magic.size() < 3 || magic.substr(magic.size() - 3) != "OFF")
+    fail_file(path, "not an OFF file (the first word is not OFF)");
+  const std::string_view prefix = magic.substr(0, magic.size() - 3);
+  if (prefix.find_first_not_of("STCN") != std::string_view::npos)
+    fail_file(path, "unsupported OFF variant '" + std::string(magic) + "'");
+  tokens.erase(tokens.begin());
+  if (tokens.empty() && !next_tokens(tokens)) fail_file(path, "truncated: no element counts after OFF");
+  long long nv = 0, nf = 0;
+  if (tokens.size() < 2 || !parse_int(tokens[0], nv) || !parse_int(tokens[1], nf))
+    fail_file(path, at_line(reader.number()) + "expected the vertex and face counts");
+  if (nv < 0 || nf < 0) fail_file(path, "negative element count in the header");
+  // Every vertex line holds at least "x y z\n" (6 bytes) and every face "3 a b c\n" (8).
+  const double needed = 6.0 * nv + 8.0 * nf - 1.0;
+  if (static_cast<std::uint64_t>(nv) > kMaxMeshElements || static_cast<std::uint64_t>(nf) > kMaxMeshElements ||
+      needed > static_cast<double>(reader.remaining()))
+    fail_file(path, "header claims " + std::to_string(nv) + " vertices and " + std::to_string(nf) +
+                        " faces, more than the file's " + std::to_string(bytes.size()) + " bytes can hold");
+  if (nv == 0) fail_file(path, "no vertices");
+  if (nf == 0) fail_file(path, "has vertices but no faces");
+  for (long long i = 0; i < nv; ++i) {
+    if (!next_tokens(tokens))
+      fail_file(path, "truncated: the file ends after " + std::to_string(i) + " of " + std::to_string(nv) + " vertices");
+    require_coordinates(path, reader.number(), tokens, 0, 3, "vertex");
+  }
+  for (long long i = 0; i < nf; ++i) {
+    if (!next_tokens(tokens))
+      fail_file(path, "truncated: the file ends after " + std::to_string(i) + " of " + std::to_string(nf) + " faces");
+    long long n = 0;
+    if (!parse_int(tokens[0], n) || n < 3 || n > 65536)
+      fail_file(path, at_line(reader.number()) + "bad face vertex count '" + std::string(tokens[0]) + "'");
+    if (static_cast<long long>(tokens.size()) < n + 1)
+      fail_file(path, at_line(reader.number()) + "face lists fewer indices than its count");
+    for (long long k = 1; k <= n; ++k) {
+      long long index = 0;
+      if (!parse_int(tokens[k], index))
+        fail_file(path, at_line(reader.number()) + "'" + std::string(tokens[k]) + "' is not an index");
+      if (index < 0 || index >= nv)
+        fail_file(path, at_line(reader.number()) + "face index " + std::to_string(index) + " is out of range (0.." +
+                            std::to_string(nv - 1) + ")");
+    }
+  }
+}
+
+// ---------------------------------------------------------------- PLY
+
+namespace {
+
+enum class PlyType { I8, U8, I16, U16, I32, U32, F32, F64 };
+
+bool ply_type(std::string_view name, PlyType& type) {
+  static const std::pair<const char*, PlyType> names[] = {
+      {"char", PlyType::I8},     {"int8", PlyType::I8},    {"uchar", PlyType::U8},   {"uint8", PlyType::U8},
+      {"short", PlyType::I16},   {"int16", PlyType::I16},  {"ushort", PlyType::U16}, {"uint16", PlyType::U16},
+      {"int", PlyType::I32},     {"int32", PlyType::I32},  {"uint", PlyType::U32},   {"uint32", PlyType::U32},
+      {"float", PlyType::F32},   {"float32", PlyType::F32}, {"double", PlyType::F64}, {"float64", PlyType::F64}};
+  for (const auto& [n, t] : names)
+    if (name == n) {
+      type = t;
+      return true;
+    }
+  return false;
+}
+
+size_t ply_size(PlyType t) {
+  switch (t) {
+    case PlyType::I8: case PlyType::U8: return 1;
+    case PlyType::I16: case PlyType::U16: return 2;
+    case PlyType::I32: case PlyType::U32: case PlyType::F32: return 4;
+    case PlyType::F64: return 8;
+  }
+  return 1;
+}
+
+bool ply_is_integer(PlyType t) { return t != PlyType::F32 && t != PlyType::F64; }
+
+struct PlyProperty {
+  std::string name;
+  PlyType type = PlyType::F32;
+  bool is_list = false;
+  PlyType count_type = PlyType::U8;
+};
+
+struct PlyElement {
+  std::string name;
+  std::uint64_t count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+enum class PlyFormat { Ascii, BinaryLE, BinaryBE };
+
+// Values of the body, in order, either from binary bytes or from ascii tokens.
+class PlyValues {
+ public:
+  PlyValues(const std::string& path, const Bytes& bytes, size_t start, PlyFormat format)
+      : path_(path), bytes_(bytes), pos_(start), format_(format) {}
+
+  double read(PlyType type) {
+    if (format_ == PlyFormat::Ascii) return read_ascii(type);
+    const size_t n = ply_size(type);
+    if (bytes_.size() - pos_ < n) fail_file(path_, "truncated: the PLY body ends early");
+    std::uint8_t raw[8];
+    std::memcpy(raw, bytes_.data() + pos_, n);
+    pos_ += n;
+    const bool little_host = [] { const std::uint16_t one = 1; return *reinterpret_cast<const std::uint8_t*>(&one) == 1; }();
+    if ((format_ == PlyFormat::BinaryLE) != little_host) std::reverse(raw, raw + n);
+    switch (type) {
+      case PlyType::I8: { std::int8_t v; std::memcpy(&v, raw, 1); return v; }
+      case PlyType::U8: return raw[0];
+      case PlyType::I16: { std::int16_t v; std::memcpy(&v, raw, 2); return v; }
+      case PlyType::U16: { std::uint16_t v; std::memcpy(&v, raw, 2); return v; }
+      case PlyType::I32: { std::int32_t v; std::memcpy(&v, raw, 4); return v; }
+      case PlyType::U32: { std::uint32_t v; std::memcpy(&v, raw, 4); return v; }
+      case PlyType::F32: { float v; std::memcpy(&v, raw, 4); return v; }
+      case PlyType::F64: { double v; std::memcpy(&v, raw, 8); return v; }
+    }
+    return 0;
+  }
+  size_t remaining() const { return bytes_.size() - pos_; }
+
+ private:
+  double read_ascii(PlyType type) {
+    while (pos_ < bytes_.size() && is_space(static_cast<char>(bytes_[pos_]))) ++pos_;
+    const size_t start = pos_;
+    while (pos_ < bytes_.size() && !is_space(static_cast<char>(bytes_[pos_]))) ++pos_;
+    if (pos_ == start) fail_file(path_, "truncated: the PLY body ends early");
+    const std::string_view token(reinterpret_cast<const char*>(bytes_.data()) + start, pos_ - start);
+    double v = 0;
+    if (!parse_double(token, v)) fail_file(path_, "'" + std::string(token) + "' is not a number in the PLY body");
+    if (ply_is_integer(type) && v != std::floor(v))
+      fail_file(path_, "'" + std::string(token) + "' is not an integer in the PLY body");
+    return v;
+  }
+
+  const std::string& path_;
+  const Bytes& bytes_;
+  size_t pos_;
+  PlyFormat format_;
+};
+
+}  // namespace
+
+void prevalidate_ply(const std::string& path, const Bytes& bytes) {
+  LineReader reader(bytes);
+  std::string_view line;
+  if (!reader.next(line) || split(line).empty() || split(line)[0] != "ply") fail_file(path, "not a PLY file (no 'ply' magic)");
+  PlyFormat format = PlyFormat::Ascii;
+  bool have_format = false, ended = false;
+  std::vector<PlyElement> elements;
+  while (reader.next(line)) {
+    if (reader.number() > 10000) fail_file(path, "PLY header is too long");
+    const auto t = split(line);
+    if (t.empty() || t[0] == "comment" || t[0] == "obj_info") continue;
+    if (t[0] == "end_header") {
+      ended = true;
+      break;
+    }
+    if (t[0] == "format") {
+      if (t.size() < 2) fail_file(path, at_line(reader.number()) + "bad format line");
+      if (t[1] == "ascii") format = PlyFormat::Ascii;
+      else if (t[1] == "binary_little_endian") format = PlyFormat::BinaryLE;
+      else if (t[1] == "binary_big_endian") format = PlyFormat::BinaryBE;
+      else fail_file(path, at_line(reader.number()) + "unknown PLY format '" + std::string(t[1]) + "'");
+      have_format = true;
+    } else if (t[0] == "element") {
+      long long count = 0;
+      if (t.size() < 3 || !parse_int(t[2], count) || count < 0)
+        fail_file(path, at_line(reader.number()) + "bad element line");
+      if (static_cast<std::uint64_t>(count) > kMaxMeshElements)
+        fail_file(path, at_line(reader.number()) + "absurd element count " + std::to_string(count));
+      elements.push_back({std::string(t[1]), static_cast<std::uint64_t>(count), {}});
+    } else if (t[0] == "property") {
+      if (elements.empty()) fail_file(path, at_line(reader.number()) + "property before any element");
+      PlyProperty p;
+      bool ok = false;
+      if (t.size() >= 5 && t[1] == "list") {
+        p.is_list = true;
+        ok = ply_type(t[2], p.count_type) && ply_is_integer(p.count_type) && ply_type(t[3], p.type);
+        p.name = std::string(t[4]);
+      } else if (t.size() >= 3) {
+        ok = ply_type(t[1], p.type);
+        p.name = std::string(t[2]);
+      }
+      if (!ok) fail_file(path, at_line(reader.number()) + "bad property line");
+      elements.back().properties.push_back(p);
+    } else {
+      fail_file(path, at_line(reader.number()) + "unknown PLY header keyword '" + std::string(t[0]) + "'");
+    }
+  }
+  if (!ended) fail_file(path, "truncated: the PLY header has no end_header");
+  if (!have_format) fail_file(path, "PLY header has no format line");
+  const size_t body = bytes.size() - reader.remaining();
+
+  // Size check first, so an absurd count fails fast with a clear message.
+  double min_bytes = 0;
+  std::uint64_t vertices = 0;
+  bool have_vertex = false;
+  for (const auto& e : elements) {
+    if (e.count > 0 && e.properties.empty())
+      fail_file(path, "element '" + e.name + "' has no properties");
+    double per = 0;
+    for (const auto& p : e.properties)
+      per += format == PlyFormat::Ascii ? 2.0 : static_cast<double>(ply_size(p.is_list ? p.count_type : p.type));
+    min_bytes += per * static_cast<double>(e.count);
+    if (e.name == "vertex") {
+      vertices = e.count;
+      have_vertex = true;
+    }
+  }
+  if (min_bytes > static_cast<double>(reader.remaining()) + 1.0)
+    fail_file(path, "header element counts need at least " + std::to_string(static_cast<long long>(min_bytes)) +
+                        " bytes but the body has " + std::to_string(reader.remaining()));
+  if (!have_vertex || vertices == 0) fail_file(path, "no vertices");
+
+  PlyValues values(path, bytes, body, format);
+  for (const auto& e : elements) {
+    const bool is_vertex = e.name == "vertex";
+    const bool has_faces = e.name == "face" || e.name == "tristrips";
+    const long long min_index = e.name == "tristrips" ? -1 : 0;  // -1 restarts a strip
+    for (std::uint64_t i = 0; i < e.count; ++i) {
+      for (const auto& p : e.properties) {
+        if (!p.is_list) {
+          const double v = values.read(p.type);
+          if (is_vertex && (p.name == "x" || p.name == "y" || p.name == "z") && !std::isfinite(v))
+            fail_file(path, "vertex " + std::to_string(i) + " has a NaN or infinite coordinate");
+          continue;
+        }
+        const double n = values.read(p.count_type);
+        if (n < 0 || n > 65536) fail_file(path, "bad list length " + std::to_string(n) + " in element '" + e.name + "'");
+        const bool is_index_list = has_faces && (p.name == "vertex_indices" || p.name == "vertex_index");
+        for (long long k = 0; k < static_cast<long long>(n); ++k) {
+          const double v = values.read(p.type);
+          if (is_index_list && (v < min_index || v >= static_cast<double>(vertices)))
+            fail_file(path, e.name + " " + std::to_string(i) + ": vertex index " + std::to_string(static_cast<long long>(v)) +
+                                " is out of range (" + std::to_string(vertices) + " vertices)");
+        }
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------- STL
+
+void prevalidate_stl(const std::string& path, const Bytes& bytes) {
+  if (bytes.empty()) fail_file(path, "empty file");
+  size_t first = 0;
+  while (first < bytes.size() && is_space(static_cast<char>(bytes[first]))) ++first;
+  const bool says_solid = bytes.size() - first >= 5 && std::memcmp(bytes.data() + first, "solid", 5) == 0;
+  std::uint32_t triangles = 0;
+  if (bytes.size() >= 84) std::memcpy(&triangles, bytes.data() + 80, 4);  // little-endian by spec
+  const bool binary_size_matches = bytes.size() >= 84 && 84 + 50ull * triangles == bytes.size();
+  // assimp's own rule: binary when the size matches the header count, even after "solid".
+  if (binary_size_matches || !says_solid) {
+    if (bytes.size() < 84) fail_file(path, "truncated: too short for a binary STL header");
+    if (!binary_size_matches)
+      fail_file(path, "binary STL header claims " + std::to_string(triangles) + " triangles (" +
+                          std::to_string(84 + 50ull * triangles) + " bytes) but the file has " +
+                          std::to_string(bytes.size()) + " bytes");
+    if (triangles == 0) fail_file(path, "no faces");
+    for (std::uint32_t t = 0; t < triangles; ++t) {
+      float v[12];
+      std::memcpy(v, bytes.data() + 84 + 50ull * t, sizeof(v));
+      for (int k = 3; k < 12; ++k)
+        if (!std::isfinite(v[k])) fail_file(path, "triangle " + std::to_string(t) + " has a NaN or infinite coordinate");
+    }
+    return;
+  }
+  LineReader reader(bytes);
+  std::string_view line;
+  size_t vertices = 0;
+  while (reader.next(line)) {
+    const auto tokens = split(line);
+    if (tokens.empty() || tokens[0] != "vertex") continue;
+    require_coordinates(path, reader.number(), tokens, 1, 3, "vertex");
+    ++vertices;
+  }
+  if (vertices == 0) fail_file(path, "no faces");
+  if (vertices % 3 != 0) fail_file(path, "truncated: the vertex count is not a multiple of 3");
+}
+
+// ---------------------------------------------------------------- glTF / GLB
+
+namespace {
+
+std::uint32_t read_u32(const Bytes& b, size_t at) {
+  std::uint32_t v;
+  std::memcpy(&v, b.data() + at, 4);
+  return v;
+}
+
+// Rapidjson inside assimp parses recursively: deep nesting must not reach it.
+void check_json_depth(const std::string& path, const std::string& text) {
+  int depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '{' || c == '[') {
+      if (++depth > 64) fail_file(path, "glTF JSON is nested too deeply");
+    } else if (c == '}' || c == ']') {
+      --depth;
+    }
+  }
+}
+
+class GltfChecker {
+ public:
+  GltfChecker(const std::string& path, const nlohmann::json& root, const std::string& base_dir, const Bytes* bin)
+      : path_(path), root_(root), base_dir_(base_dir), bin_(bin) {}
+
+  void run() {
+    if (!root_.is_object()) fail_file(path_, "glTF JSON is not an object");
+    const auto* asset = member("asset", root_);
+    const auto* version = asset ? member("version", *asset) : nullptr;
+    if (!version || !version->is_string() || version->get<std::string>().rfind("2", 0) != 0)
+      fail_file(path_, "not a glTF 2.0 file (asset.version must be \"2.x\")");
+    if (const auto* required = member("extensionsRequired", root_)) {
+      for (const auto& e : array(*required, "extensionsRequired")) {
+        const std::string name = e.is_string() ? e.get<std::string>() : "?";
+        if (name != "KHR_texture_transform" && name != "KHR_materials_unlit")
+          fail_file(path_, "required glTF extension " + name + " is not supported");
+      }
+    }
+    check_buffers();
+    check_buffer_views();
+    check_accessors();
+    check_images_textures_materials();
+    check_meshes();
+    check_nodes_scenes();
+    check_skins_animations();
+  }
+
+ private:
+  const nlohmann::json* member(const char* key, const nlohmann::json& obj) const {
+    if (!obj.is_object()) return nullptr;
+    auto it = obj.find(key);
+    return it == obj.end() ? nullptr : &*it;
+  }
+  const nlohmann::json& array(const nlohmann::json& j, const std::string& what) const {
+    if (!j.is_array()) fail_file(path_, "glTF " + what + " is not an array");
+    return j;
+  }
+  size_t count(const char* key) const {
+    const auto* j = member(key, root_);
+    if (!j) return 0;
+    return array(*j, key).size();
+  }
+  const nlohmann::json& item(const char* key, size_t i) const { return (*member(key, root_))[i]; }
+  std::uint64_t uint(const nlohmann::json& obj, const char* key, std::uint64_t fallback, const std::string& what,
+                     bool required = false) const {
+    const auto* j = member(key, obj);
+    if (!j) {
+      if (required) fail_file(path_, what + " has no " + key);
+      return fallback;
+    }
+    if (!j->is_number_unsigned() && !(j->is_number_integer() && j->get<long long>() >= 0))
+      fail_file(path_, what + "." + key + " is not a non-negative integer");
+    return j->get<std::uint64_t>();
+  }
+  // An index property (`key`) of `obj` that must point into the top-level array `into`.
+  bool index(const nlohmann::json& obj, const char* key, const char* into, const std::string& what, size_t& out,
+             bool required = false) const {
+    const auto* j = member(key, obj);
+    if (!j) {
+      if (required) fail_file(path_, what + " has no " + key);
+      return false;
+    }
+    out = check_index(*j, into, what + "." + key);
+    return true;
+  }
+  size_t check_index(const nlohmann::json& j, const char* into, const std::string& what) const {
+    if (!j.is_number_integer() || j.get<long long>() < 0 || static_cast<size_t>(j.get<long long>()) >= count(into))
+      fail_file(path_, what + " refers to a missing " + std::string(into) + " entry");
+    return static_cast<size_t>(j.get<long long>());
+  }
+  static std::string name(const char* kind, size_t i) { return std::string(kind) + "[" + std::to_string(i) + "]"; }
+
+  void check_buffers() {
+    for (size_t i = 0; i < count("buffers"); ++i) {
+      const auto& b = item("buffers", i);
+      const std::string what = name("buffers", i);
+      const std::uint64_t length = uint(b, "byteLength", 0, what, true);
+      buffer_lengths_.push_back(length);
+      const auto* uri = member("uri", b);
+      std::uint64_t available = 0;
+      if (!uri) {
+        if (!bin_ || i != 0) fail_file(path_, what + " has no uri and there is no GLB binary chunk");
+        available = bin_->size();
+      } else {
+        if (!uri->is_string()) fail_file(path_, what + ".uri is not a string");
+        const std::string u = uri->get<std::string>();
+        if (u.rfind("data:", 0) == 0) {
+          const size_t comma = u.find(',');
+          if (comma == std::string::npos || u.find(";base64") > comma)
+            fail_file(path_, what + " has a data URI that is not base64");
+          available = (u.size() - comma - 1) / 4 * 3;  // an upper bound is enough here
+        } else {
+          const fs::path file = fs::path(base_dir_) / u;
+          std::error_code ec;
+          if (!fs::is_regular_file(file, ec)) fail_file(path_, what + " refers to a missing file " + file.string());
+          available = fs::file_size(file, ec);
+        }
+      }
+      if (length > available)
+        fail_file(path_, what + ".byteLength " + std::to_string(length) + " exceeds its data (" +
+                             std::to_string(available) + " bytes)");
+    }
+  }
+
+  void check_buffer_views() {
+    for (size_t i = 0; i < count("bufferViews"); ++i) {
+      const auto& v = item("bufferViews", i);
+      const std::string what = name("bufferViews", i);
+      size_t buffer = 0;
+      index(v, "buffer", "buffers", what, buffer, true);
+      const std::uint64_t offset = uint(v, "byteOffset", 0, what);
+      const std::uint64_t length = uint(v, "byteLength", 0, what, true);
+      const std::uint64_t stride = uint(v, "byteStride", 0, what);
+      if (member("byteStride", v) && (stride < 4 || stride > 252))
+        fail_file(path_, what + ".byteStride must be in 4..252");
+      if (offset > buffer_lengths_[buffer] || length > buffer_lengths_[buffer] - offset)
+        fail_file(path_, what + " reads past the end of its buffer");
+      views_.push_back({buffer, offset, length, stride});
+    }
+  }
+
+  struct View {
+    size_t buffer;
+    std::uint64_t offset, length, stride;
+  };
+  struct Accessor {
+    std::uint64_t count = 0;
+    int component_type = 0;
+    std::string type;
+    bool has_view = false;
+    size_t view = 0;
+    std::uint64_t offset = 0, element_size = 0, stride = 0;
+  };
+
+  static std::uint64_t component_size(long long t) {
+    switch (t) {
+      case 5120: case 5121: return 1;
+      case 5122: case 5123: return 2;
+      case 5125: case 5126: return 4;
+      default: return 0;
+    }
+  }
+  static std::uint64_t type_components(const std::string& t) {
+    if (t == "SCALAR") return 1;
+    if (t == "VEC2") return 2;
+    if (t == "VEC3") return 3;
+    if (t == "VEC4" || t == "MAT2") return 4;
+    if (t == "MAT3") return 9;
+    if (t == "MAT4") return 16;
+    return 0;
+  }
+
+  // `count` elements of `element_size` bytes, `stride` apart, from `offset` into view `view`.
+  void check_range(size_t view, std::uint64_t offset, std::uint64_t count, std::uint64_t element_size,
+                   std::uint64_t stride, const std::string& what) const {
+    const View& v = views_[view];
+    if (count == 0) return;
+    const double end = static_cast<double>(offset) + static_cast<double>(stride) * static_cast<double>(count - 1) +
+                       static_cast<double>(element_size);
+    if (end > static_cast<double>(v.length))
+      fail_file(path_, what + " reads past the end of its bufferView (" + std::to_string(static_cast<long long>(end)) +
+                           " > " + std::to_string(v.length) + " bytes)");
+  }
+
+  void check_accessors() {
+    for (size_t i = 0; i < count("accessors"); ++i) {
+      const auto& a = item("accessors", i);
+      const std::string what = name("accessors", i);
+      Accessor acc;
+      acc.count = uint(a, "count", 0, what, true);
+      if (acc.count == 0) fail_file(path_, what + ".count is 0");
+      if (acc.count > kMaxMeshElements) fail_file(path_, what + ".count is absurd");
+      const auto* ct = member("componentType", a);
+      const auto* type = member("type", a);
+      if (!ct || !ct->is_number_integer() || component_size(ct->get<long long>()) == 0)
+        fail_file(path_, what + " has an invalid componentType");
+      if (!type || !type->is_string() || type_components(type->get<std::string>()) == 0)
+        fail_file(path_, what + " has an invalid type");
+      acc.component_type = static_cast<int>(ct->get<long long>());
+      acc.type = type->get<std::string>();
+      acc.element_size = component_size(acc.component_type) * type_components(acc.type);
+      acc.offset = uint(a, "byteOffset", 0, what);
+      acc.has_view = index(a, "bufferView", "bufferViews", what, acc.view);
+      if (acc.has_view) {
+        const View& v = views_[acc.view];
+        acc.stride = v.stride ? v.stride : acc.element_size;
+        check_range(acc.view, acc.offset, acc.count, acc.element_size, acc.stride, what);
+      } else if (!member("sparse", a)) {
+        fail_file(path_, what + " has neither a bufferView nor sparse data");
+      }
+      if (const auto* sparse = member("sparse", a)) {
+        const std::uint64_t n = uint(*sparse, "count", 0, what + ".sparse", true);
+        if (n == 0 || n > acc.count) fail_file(path_, what + ".sparse.count is out of range");
+        const auto* idx = member("indices", *sparse);
+        const auto* val = member("values", *sparse);
+        if (!idx || !val) fail_file(path_, what + ".sparse needs indices and values");
+        size_t iv = 0, vv = 0;
+        index(*idx, "bufferView", "bufferViews", what + ".sparse.indices", iv, true);
+        index(*val, "bufferView", "bufferViews", what + ".sparse.values", vv, true);
+        const auto* ict = member("componentType", *idx);
+        if (!ict || !ict->is_number_integer() ||
+            (ict->get<long long>() != 5121 && ict->get<long long>() != 5123 && ict->get<long long>() != 5125))
+          fail_file(path_, what + ".sparse.indices has an invalid componentType");
+        const std::uint64_t isz = component_size(ict->get<long long>());
+        check_range(iv, uint(*idx, "byteOffset", 0, what), n, isz, isz, what + ".sparse.indices");
+        check_range(vv, uint(*val, "byteOffset", 0, what), n, acc.element_size, acc.element_size, what + ".sparse.values");
+        // Sparse indices must stay below count; reading them needs the buffer.
+        Accessor sparse_idx;
+        sparse_idx.count = n;
+        sparse_idx.component_type = static_cast<int>(ict->get<long long>());
+        sparse_idx.has_view = true;
+        sparse_idx.view = iv;
+        sparse_idx.offset = uint(*idx, "byteOffset", 0, what);
+        sparse_idx.element_size = sparse_idx.stride = isz;
+        check_index_values(sparse_idx, acc.count, what + ".sparse.indices");
+      }
+      accessors_.push_back(acc);
+    }
+  }
+
+  void check_images_textures_materials() {
+    for (size_t i = 0; i < count("images"); ++i) {
+      const auto& im = item("images", i);
+      size_t view = 0;
+      const bool has_view = index(im, "bufferView", "bufferViews", name("images", i), view);
+      const auto* uri = member("uri", im);
+      if (!has_view && (!uri || !uri->is_string())) fail_file(path_, name("images", i) + " has neither uri nor bufferView");
+    }
+    for (size_t i = 0; i < count("textures"); ++i) {
+      size_t s = 0;
+      index(item("textures", i), "source", "images", name("textures", i), s);
+      index(item("textures", i), "sampler", "samplers", name("textures", i), s);
+    }
+    for (size_t i = 0; i < count("materials"); ++i) {
+      const auto& m = item("materials", i);
+      const std::string what = name("materials", i);
+      auto texture_info = [&](const nlohmann::json* info, const std::string& sub) {
+        if (!info) return;
+        size_t t = 0;
+        index(*info, "index", "textures", what + "." + sub, t, true);
+        if (uint(*info, "texCoord", 0, what + "." + sub) > 7) fail_file(path_, what + "." + sub + ".texCoord is out of range");
+      };
+      if (const auto* pbr = member("pbrMetallicRoughness", m)) {
+        texture_info(member("baseColorTexture", *pbr), "baseColorTexture");
+        texture_info(member("metallicRoughnessTexture", *pbr), "metallicRoughnessTexture");
+      }
+      texture_info(member("normalTexture", m), "normalTexture");
+      texture_info(member("occlusionTexture", m), "occlusionTexture");
+      texture_info(member("emissiveTexture", m), "emissiveTexture");
+    }
+  }
+
+  // Reads every value of an unsigned integer accessor and checks it is below `limit`.
+  void check_index_values(const Accessor& acc, std::uint64_t limit, const std::string& what) {
+    if (!acc.has_view) return;
+    const Bytes& data = buffer_bytes(views_[acc.view].buffer);
+    const std::uint64_t base = views_[acc.view].offset + acc.offset;
+    const std::uint64_t size = component_size(acc.component_type);
+    for (std::uint64_t k = 0; k < acc.count; ++k) {
+      const std::uint64_t at = base + k * acc.stride;
+      if (at + size > data.size()) fail_file(path_, what + " reads past the end of its buffer");
+      std::uint64_t v = 0;
+      if (size == 1) v = data[at];
+      if (size == 2) { std::uint16_t x; std::memcpy(&x, data.data() + at, 2); v = x; }
+      if (size == 4) { std::uint32_t x; std::memcpy(&x, data.data() + at, 4); v = x; }
+      if (v >= limit)
+        fail_file(path_, what + ": index " + std::to_string(v) + " is out of range (" + std::to_string(limit) + " vertices)");
+    }
+  }
+
+  // The bytes of buffer `i` (GLB chunk, data URI or external file), loaded once.
+  const Bytes& buffer_bytes(size_t i) {
+    auto it = loaded_.find(i);
+    if (it != loaded_.end()) return it->second;
+    const auto& b = item("buffers", i);
+    const auto* uri = member("uri", b);
+    Bytes data;
+    if (!uri) {
+      data = *bin_;
+    } else {
+      const std::string u = uri->get<std::string>();
+      if (u.rfind("data:", 0) == 0) data = decode_base64(u.substr(u.find(',') + 1), name("buffers", i));
+      else data = read_file_bytes(fs::path(base_dir_) / u);
+    }
+    return loaded_.emplace(i, std::move(data)).first->second;
+  }
+
+  Bytes decode_base64(const std::string& text, const std::string& what) const {
+    auto value = [](char c) -> int {
+      if (c >= 'A' && c <= 'Z') return c - 'A';
+      if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+      if (c >= '0' && c <= '9') return c - '0' + 52;
+      if (c == '+' || c == '-') return 62;
+      if (c == '/' || c == '_') return 63;
+      return -1;
+    };
+    Bytes out;
+    out.reserve(text.size() / 4 * 3);
+    unsigned acc = 0;
+    int bits = 0;
+    for (char c : text) {
+      if (c == '=') break;
+      const int v = value(c);
+      if (v < 0) fail_file(path_, what + " has invalid base64 data");
+      acc = (acc << 6) | static_cast<unsigned>(v);
+      bits += 6;
+      if (bits >= 8) {
+        bits -= 8;
+        out.push_back(static_cast<std::uint8_t>((acc >> bits) & 0xFF));
+      }
+    }
+    return out;
+  }
+
+  void check_attribute_map(const nlohmann::json& attributes, const std::string& what, std::uint64_t& vertices) {
+    if (!attributes.is_object()) fail_file(path_, what + " is not an object");
+    for (auto it = attributes.begin(); it != attributes.end(); ++it) {
+      const size_t a = check_index(it.value(), "accessors", what + "." + it.key());
+      const std::uint64_t n = accessors_[a].count;
+      if (vertices == 0) vertices = n;
+      if (n != vertices) fail_file(path_, what + "." + it.key() + " has " + std::to_string(n) + " elements, expected " + std::to_string(vertices));
+      if ((it.key() == "POSITION" || it.key() == "NORMAL") &&
+          (accessors_[a].type != "VEC3" || accessors_[a].component_type != 5126))
+        fail_file(path_, what + "." + it.key() + " must be a float VEC3 accessor");
+    }
+  }
+
+  void check_meshes() {
+    for (size_t i = 0; i < count("meshes"); ++i) {
+      const auto* prims = member("primitives", item("meshes", i));
+      const std::string mesh_what = name("meshes", i);
+      if (!prims) fail_file(path_, mesh_what + " has no primitives");
+      const auto& list = array(*prims, mesh_what + ".primitives");
+      for (size_t p = 0; p < list.size(); ++p) {
+        const auto& prim = list[p];
+        const std::string what = mesh_what + ".primitives[" + std::to_string(p) + "]";
+        const auto* attributes = member("attributes", prim);
+        if (!attributes || !member("POSITION", *attributes)) fail_file(path_, what + " has no POSITION attribute");
+        std::uint64_t vertices = 0;
+        check_attribute_map(*attributes, what + ".attributes", vertices);
+        if (const auto* targets = member("targets", prim))
+          for (const auto& t : array(*targets, what + ".targets")) check_attribute_map(t, what + ".targets", vertices);
+        size_t m = 0;
+        index(prim, "material", "materials", what, m);
+        const std::uint64_t mode = uint(prim, "mode", 4, what);
+        if (mode > 6) fail_file(path_, what + ".mode is invalid");
+        size_t ind = 0;
+        if (index(prim, "indices", "accessors", what, ind)) {
+          const Accessor& acc = accessors_[ind];
+          if (acc.type != "SCALAR" || (acc.component_type != 5121 && acc.component_type != 5123 && acc.component_type != 5125))
+            fail_file(path_, what + ".indices must be an unsigned integer SCALAR accessor");
+          if (!acc.has_view) fail_file(path_, what + ".indices has no bufferView");
+          if (mode == 4 && acc.count % 3 != 0) fail_file(path_, what + ".indices count is not a multiple of 3");
+          check_index_values(acc, vertices, what + ".indices");
+        } else if (mode == 4 && vertices % 3 != 0) {
+          fail_file(path_, what + ": POSITION count is not a multiple of 3");
+        }
+      }
+    }
+  }
+
+  void check_nodes_scenes() {
+    const size_t n = count("nodes");
+    std::vector<int> parent(n, -1);
+    for (size_t i = 0; i < n; ++i) {
+      const auto& node = item("nodes", i);
+      const std::string what = name("nodes", i);
+      size_t x = 0;
+      index(node, "mesh", "meshes", what, x);
+      index(node, "skin", "skins", what, x);
+      index(node, "camera", "cameras", what, x);
+      if (const auto* children = member("children", node)) {
+        for (const auto& c : array(*children, what + ".children")) {
+          const size_t child = check_index(c, "nodes", what + ".children");
+          if (parent[child] != -1 || child == i) fail_file(path_, name("nodes", child) + " has more than one parent or is its own child");
+          parent[child] = static_cast<int>(i);
+        }
+      }
+      for (const char* key : {"matrix", "translation", "rotation", "scale"})
+        if (const auto* t = member(key, node))
+          for (const auto& v : array(*t, what + "." + key))
+            if (!v.is_number() || !std::isfinite(v.get<double>())) fail_file(path_, what + "." + key + " is not finite");
+    }
+    // With one parent each, a cycle is a walk up that never reaches a root.
+    for (size_t i = 0; i < n; ++i) {
+      size_t steps = 0;
+      for (int p = parent[i]; p != -1; p = parent[p])
+        if (++steps > n) fail_file(path_, "the node hierarchy has a cycle through " + name("nodes", i));
+    }
+    for (size_t s = 0; s < count("scenes"); ++s)
+      if (const auto* nodes = member("nodes", item("scenes", s)))
+        for (const auto& v : array(*nodes, name("scenes", s) + ".nodes")) check_index(v, "nodes", name("scenes", s) + ".nodes");
+    size_t scene = 0;
+    index(root_, "scene", "scenes", "glTF", scene);
+  }
+
+  void check_skins_animations() {
+    for (size_t i = 0; i < count("skins"); ++i) {
+      const auto& skin = item("skins", i);
+      size_t x = 0;
+      index(skin, "inverseBindMatrices", "accessors", name("skins", i), x);
+      index(skin, "skeleton", "nodes", name("skins", i), x);
+      if (const auto* joints = member("joints", skin))
+        for (const auto& j : array(*joints, name("skins", i) + ".joints")) check_index(j, "nodes", name("skins", i) + ".joints");
+    }
+    for (size_t i = 0; i < count("animations"); ++i) {
+      const auto& anim = item("animations", i);
+      const std::string what = name("animations", i);
+      const auto* samplers = member("samplers", anim);
+      const size_t ns = samplers ? array(*samplers, what + ".samplers").size() : 0;
+      for (size_t s = 0; s < ns; ++s) {
+        size_t x = 0;
+        index((*samplers)[s], "input", "accessors", what + ".samplers", x, true);
+        index((*samplers)[s], "output", "accessors", what + ".samplers", x, true);
+      }
+      if (const auto* channels = member("channels", anim)) {
+        for (const auto& c : array(*channels, what + ".channels")) {
+          if (uint(c, "sampler", 0, what + ".channels", true) >= ns) fail_file(path_, what + ".channels refers to a missing sampler");
+          size_t x = 0;
+          if (const auto* target = member("target", c)) index(*target, "node", "nodes", what + ".channels.target", x);
+        }
+      }
+    }
+  }
+
+  const std::string& path_;
+  const nlohmann::json& root_;
+  std::string base_dir_;
+  const Bytes* bin_;
+  std::vector<std::uint64_t> buffer_lengths_;
+  std::vector<View> views_;
+  std::vector<Accessor> accessors_;
+  std::map<size_t, Bytes> loaded_;
+};
+
+}  // namespace
+
+void prevalidate_gltf_json(const std::string& path, const std::string& json_text, const std::string& base_dir,
+                           const Bytes* bin) {
+  check_json_depth(path, json_text);
+  const nlohmann::json root = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
+  if (root.is_discarded()) fail_file(path, "invalid glTF JSON");
+  GltfChecker(path, root, base_dir, bin).run();
+}
+
+void prevalidate_glb(const std::string& path, const Bytes& bytes) {
+  if (bytes.size() < 12) fail_file(path, "truncated: too short for a GLB header");
+  if (read_u32(bytes, 0) != 0x46546C67u) fail_file(path, "not a GLB file (bad magic)");
+  if (read_u32(bytes, 4) != 2) fail_file(path, "unsupported GLB version " + std::to_string(read_u32(bytes, 4)));
+  const std::uint64_t length = read_u32(bytes, 8);
+  if (length > bytes.size())
+    fail_file(path, "truncated: GLB header length " + std::to_string(length) + " exceeds the file size " + std::to_string(bytes.size()));
+  std::string json;
+  Bytes bin;
+  bool have_json = false, have_bin = false;
+  std::uint64_t at = 12;
+  while (at < length) {
+    if (length - at < 8) fail_file(path, "truncated GLB chunk header");
+    const std::uint64_t chunk = read_u32(bytes, at);
+    const std::uint32_t type = read_u32(bytes, at + 4);
+    if (chunk > length - at - 8)
+      fail_file(path, "GLB chunk length " + std::to_string(chunk) + " runs past the end of the file");
+    const auto* data = bytes.data() + at + 8;
+    if (!have_json) {
+      if (type != 0x4E4F534Au) fail_file(path, "the first GLB chunk is not JSON");
+      json.assign(reinterpret_cast<const char*>(data), chunk);
+      have_json = true;
+    } else if (type == 0x004E4942u) {
+      if (have_bin) fail_file(path, "GLB has more than one BIN chunk");
+      bin.assign(data, data + chunk);
+      have_bin = true;
+    }
+    at += 8 + chunk;
+  }
+  if (!have_json) fail_file(path, "GLB has no JSON chunk");
+  prevalidate_gltf_json(path, json, fs::path(path).parent_path().string(), have_bin ? &bin : nullptr);
+}
+
+void prevalidate_mesh_file(const std::string& path, const std::string& ext, const Bytes& bytes) {
+  if (bytes.empty()) fail_file(path, "empty file");
+  if (ext == ".obj") prevalidate_obj(path, bytes);
+  else if (ext == ".off") prevalidate_off(path, bytes);
+  else if (ext == ".ply") prevalidate_ply(path, bytes);
+  else if (ext == ".stl") prevalidate_stl(path, bytes);
+  else if (ext == ".glb") prevalidate_glb(path, bytes);
+  else if (ext == ".gltf")
+    prevalidate_gltf_json(path, std::string(bytes.begin(), bytes.end()), fs::path(path).parent_path().string(), nullptr);
+  else fail_file(path, "unsupported mesh format '" + ext + "'");
+}
+
+}  // namespace texture

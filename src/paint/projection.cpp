@@ -1,0 +1,311 @@
+#include "paint/projection.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/error.h"
+#include "image/ops.h"
+#include "paint/projection_adam.h"
+#include "paint/texel_taps.h"
+
+namespace texture {
+namespace {
+
+bool same_size(const Image& img, int w, int h) { return img.width == w && img.height == h; }
+
+void require_image(const Image& img, int w, int h, int min_channels, const char* what) {
+  if (!same_size(img, w, h) || img.channels < min_channels ||
+      img.data.size() != static_cast<std::size_t>(img.width) * img.height * img.channels)
+    fail(std::string("projection: ") + what + " must be " + std::to_string(w) + "x" + std::to_string(h) + " with " +
+         std::to_string(min_channels) + "+ channels, got " + std::to_string(img.width) + "x" +
+         std::to_string(img.height) + "x" + std::to_string(img.channels));
+}
+
+// The normal equations of one weighted least-squares fit over the texels a view touches.
+// Texel k couples only with its 3x3 neighbourhood (a pixel's four taps form a 2x2 block), so
+// A is stored as a 9-point stencil over the touched ("active") texels.
+struct StencilSystem {
+  int channels = 0;
+  std::vector<std::int32_t> texel;             // active -> texel index
+  std::vector<std::array<double, 9>> a;        // coefficient to neighbour (dy + 1) * 3 + dx + 1
+  std::vector<std::array<std::int32_t, 9>> nb; // active index of that neighbour, -1 if none
+  std::vector<double> rhs;                     // active * channels
+  std::size_t size() const { return texel.size(); }
+};
+
+// `weight(i)` > 0 selects pixel i; `target(i, c)` is its value in channel c.
+template <typename Weight, typename Target>
+StencilSystem build_system(const RasterFrame& frame, int tex_w, int tex_h, int channels, Weight weight, Target target) {
+  StencilSystem s;
+  s.channels = channels;
+  const std::size_t texels = static_cast<std::size_t>(tex_w) * tex_h;
+  std::vector<std::int32_t> active(texels, -1);
+  std::vector<TexelTaps> taps;
+  std::vector<std::size_t> pixel;
+  for (std::size_t i = 0; i < frame.pixels(); ++i) {
+    const double w = weight(i);
+    if (!(w > 0) || !frame.mask[i]) continue;
+    const TexelTaps t = texel_taps(frame.uv[2 * i], frame.uv[2 * i + 1], tex_w, tex_h);
+    taps.push_back(t);
+    pixel.push_back(i);
+    for (int k = 0; k < 4; ++k)
+      if (t.index[k] >= 0 && t.weight[k] != 0.f && active[t.index[k]] < 0) {
+        active[t.index[k]] = static_cast<std::int32_t>(s.texel.size());
+        s.texel.push_back(t.index[k]);
+      }
+  }
+  const std::size_t n = s.texel.size();
+  s.a.assign(n, {});
+  s.rhs.assign(n * channels, 0.0);
+  s.nb.resize(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const int x = s.texel[j] % tex_w, y = s.texel[j] / tex_w;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int xx = x + dx, yy = y + dy;
+        s.nb[j][(dy + 1) * 3 + dx + 1] =
+            (xx >= 0 && xx < tex_w && yy >= 0 && yy < tex_h) ? active[static_cast<std::size_t>(yy) * tex_w + xx] : -1;
+      }
+  }
+  for (std::size_t q = 0; q < taps.size(); ++q) {
+    const TexelTaps& t = taps[q];
+    const double w = weight(pixel[q]);
+    for (int k = 0; k < 4; ++k) {
+      if (t.index[k] < 0 || t.weight[k] == 0.f) continue;
+      const std::int32_t row = active[t.index[k]];
+      const double wb = w * t.weight[k];
+      for (int c = 0; c < channels; ++c) s.rhs[static_cast<std::size_t>(row) * channels + c] += wb * target(pixel[q], c);
+      const int xk = t.index[k] % tex_w, yk = t.index[k] / tex_w;
+      for (int l = 0; l < 4; ++l) {
+        if (t.index[l] < 0 || t.weight[l] == 0.f) continue;
+        const int dx = t.index[l] % tex_w - xk, dy = t.index[l] / tex_w - yk;
+        s.a[row][(dy + 1) * 3 + dx + 1] += wb * t.weight[l];
+      }
+    }
+  }
+  return s;
+}
+
+void stencil_multiply(const StencilSystem& s, const std::vector<double>& x, std::vector<double>& y) {
+  const int c = s.channels;
+  for (std::size_t j = 0; j < s.size(); ++j) {
+    double acc[4] = {0, 0, 0, 0};
+    for (int d = 0; d < 9; ++d) {
+      const std::int32_t k = s.nb[j][d];
+      if (k < 0) continue;
+      const double a = s.a[j][d];
+      for (int ch = 0; ch < c; ++ch) acc[ch] += a * x[static_cast<std::size_t>(k) * c + ch];
+    }
+    for (int ch = 0; ch < c; ++ch) y[j * c + ch] = acc[ch];
+  }
+}
+
+// Jacobi-preconditioned conjugate gradients, one independent run per channel (they share the
+// matrix, so one stencil pass serves all). `x` holds the start on entry. Returns iterations.
+int solve_cg(const StencilSystem& s, std::vector<double>& x, const DirectSolverOptions& opt) {
+  const int c = s.channels;
+  const std::size_t n = s.size();
+  if (n == 0) return 0;
+  std::vector<double> r(n * c), z(n * c), p(n * c), q(n * c), inv_diag(n);
+  for (std::size_t j = 0; j < n; ++j) inv_diag[j] = 1.0 / s.a[j][4];
+  stencil_multiply(s, x, q);
+  std::array<double, 4> rz{}, rhs_norm{}, res{};
+  std::array<bool, 4> done{};
+  for (std::size_t i = 0; i < n * c; ++i) {
+    r[i] = s.rhs[i] - q[i];
+    z[i] = r[i] * inv_diag[i / c];
+    p[i] = z[i];
+  }
+  for (std::size_t i = 0; i < n * c; ++i) {
+    rz[i % c] += r[i] * z[i];
+    rhs_norm[i % c] += s.rhs[i] * s.rhs[i];
+    res[i % c] += r[i] * r[i];
+  }
+  for (int ch = 0; ch < c; ++ch)
+    done[ch] = !(res[ch] > opt.relative_tolerance * opt.relative_tolerance * rhs_norm[ch]);
+  int it = 0;
+  for (; it < opt.max_iterations; ++it) {
+    bool all_done = true;
+    for (int ch = 0; ch < c; ++ch) all_done = all_done && done[ch];
+    if (all_done) break;
+    stencil_multiply(s, p, q);
+    std::array<double, 4> pq{}, alpha{}, rz_new{}, beta{};
+    for (std::size_t i = 0; i < n * c; ++i) pq[i % c] += p[i] * q[i];
+    for (int ch = 0; ch < c; ++ch) {
+      // A is positive semi-definite; a non-positive curvature means the remaining residual is
+      // rounding noise in a direction the view does not constrain.
+      if (!done[ch] && !(pq[ch] > 0)) done[ch] = true;
+      alpha[ch] = done[ch] ? 0.0 : rz[ch] / pq[ch];
+    }
+    res.fill(0);
+    for (std::size_t i = 0; i < n * c; ++i) {
+      const int ch = static_cast<int>(i % c);
+      if (done[ch]) continue;
+      x[i] += alpha[ch] * p[i];
+      r[i] -= alpha[ch] * q[i];
+      z[i] = r[i] * inv_diag[i / c];
+      rz_new[ch] += r[i] * z[i];
+      res[ch] += r[i] * r[i];
+    }
+    for (int ch = 0; ch < c; ++ch) {
+      if (done[ch]) continue;
+      beta[ch] = rz_new[ch] / rz[ch];
+      rz[ch] = rz_new[ch];
+      if (!(res[ch] > opt.relative_tolerance * opt.relative_tolerance * rhs_norm[ch])) done[ch] = true;
+    }
+    for (std::size_t i = 0; i < n * c; ++i) {
+      const int ch = static_cast<int>(i % c);
+      if (!done[ch]) p[i] = z[i] + beta[ch] * p[i];
+    }
+  }
+  return it;
+}
+
+// Fits `channels` channels of `texture` (starting at channel 0) to the system's targets.
+int fit_channels(const StencilSystem& s, Image& texture, int channels, const DirectSolverOptions& opt) {
+  std::vector<double> x(s.size() * channels);
+  for (std::size_t j = 0; j < s.size(); ++j)
+    for (int c = 0; c < channels; ++c)
+      x[j * channels + c] = texture.data[static_cast<std::size_t>(s.texel[j]) * texture.channels + c];
+  const int it = solve_cg(s, x, opt);
+  for (std::size_t j = 0; j < s.size(); ++j)
+    for (int c = 0; c < channels; ++c)
+      texture.data[static_cast<std::size_t>(s.texel[j]) * texture.channels + c] = static_cast<float>(x[j * channels + c]);
+  return it;
+}
+
+}  // namespace
+
+ProjectionMask projection_mask(const Mask& object_mask, const Mask& update_mask, const Image& z_normals,
+                               const Image& z_cache, const ProjectionConfig& cfg) {
+  const int w = object_mask.width, h = object_mask.height;
+  if (update_mask.width != w || update_mask.height != h) fail("projection: the update mask does not match the view");
+  require_image(z_normals, w, h, 1, "the z-normal image");
+  require_image(z_cache, w, h, 1, "the z cache");
+  ProjectionMask m;
+  m.object_eroded = erode(object_mask, cfg.mask_erosion);
+  m.render_update_mask = m.object_eroded;
+  for (std::size_t i = 0; i < update_mask.size(); ++i)
+    if (!update_mask.data[i]) m.render_update_mask.data[i] = 0;
+  m.dilated = dilate(m.render_update_mask, cfg.mask_dilation);
+  m.blurred = gaussian_blur(mask_to_image(m.dilated), cfg.blur_kernel, cfg.blur_sigma);
+  m.weights = m.blurred;
+  for (std::size_t i = 0; i < m.weights.data.size(); ++i) {
+    float& v = m.weights.data[i];
+    if (!m.object_eroded.data[i]) v = 0.f;  // do not leave the object
+    if (cfg.strict_projection) {
+      if (v < cfg.strict_mask_threshold) v = 0.f;
+      // A pixel an earlier view saw clearly better is not overwritten from this view.
+      if (z_normals.data[i * z_normals.channels] + cfg.strict_z_tolerance < z_cache.data[i * z_cache.channels]) v = 0.f;
+    }
+  }
+  return m;
+}
+
+void update_z_cache(Image& z_cache, const Image& z_normals) {
+  require_image(z_normals, z_cache.width, z_cache.height, 1, "the z-normal image");
+  for (std::size_t i = 0; i < static_cast<std::size_t>(z_cache.width) * z_cache.height; ++i) {
+    float& c = z_cache.data[i * z_cache.channels];
+    c = std::max(c, z_normals.data[i * z_normals.channels]);
+  }
+}
+
+void validate_problem(const ProjectionProblem& p, const Image& texture, const Image& meta_texture) {
+  if (!p.frame) fail("projection: no raster frame");
+  const RasterFrame& f = *p.frame;
+  if (f.uv.size() != 2 * f.pixels() || f.mask.size() != f.pixels())
+    fail("projection: the raster frame has no UVs (the mesh needs a UV atlas)");
+  require_image(p.background, f.width, f.height, 3, "the background");
+  require_image(p.target, f.width, f.height, 3, "the painted view");
+  require_image(p.weights, f.width, f.height, 1, "the weights");
+  require_image(p.z_cache, f.width, f.height, 1, "the z cache");
+  if (texture.channels != 3 || texture.width < 2 || texture.height < 2) fail("projection: the texture must be RGB, at least 2x2");
+  if (meta_texture.channels < 1 || meta_texture.width != texture.width || meta_texture.height != texture.height)
+    fail("projection: the meta texture must have the texture's size");
+  for (float v : p.target.data)
+    if (!std::isfinite(v)) fail("projection: the painted view holds a non-finite value");
+}
+
+ProjectionLoss projection_loss(const ProjectionProblem& p, const Image& texture, const Image& meta_texture) {
+  validate_problem(p, texture, meta_texture);
+  const RasterFrame& f = *p.frame;
+  const Image rgb = render_from_frame(f, texture, &p.background, true);
+  const Image meta = render_from_frame(f, meta_texture, nullptr, false);
+  double rgb_sum = 0, meta_sum = 0;
+  std::size_t rgb_n = 0, meta_n = 0;
+  for (std::size_t i = 0; i < f.pixels(); ++i) {
+    const double w = p.weights.data[i * p.weights.channels];
+    if (w > 0) {
+      for (int c = 0; c < 3; ++c) {
+        const double d = static_cast<double>(rgb.data[3 * i + c]) - p.target.data[3 * i + c];
+        rgb_sum += d * d * w;
+      }
+      rgb_n += 3;
+    }
+    if (f.mask[i]) {
+      const double d = static_cast<double>(meta.data[i * meta.channels]) - p.z_cache.data[i * p.z_cache.channels];
+      meta_sum += d * d;
+      ++meta_n;
+    }
+  }
+  ProjectionLoss loss;
+  loss.rgb = rgb_n ? rgb_sum / rgb_n : std::numeric_limits<double>::quiet_NaN();
+  loss.meta = meta_n ? meta_sum / meta_n : std::numeric_limits<double>::quiet_NaN();
+  return loss;
+}
+
+ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& texture, Image& meta_texture,
+                                         const DirectSolverOptions& options) {
+  validate_problem(p, texture, meta_texture);
+  const auto t0 = std::chrono::steady_clock::now();
+  const RasterFrame& f = *p.frame;
+  const StencilSystem rgb = build_system(
+      f, texture.width, texture.height, 3, [&](std::size_t i) { return double(p.weights.data[i * p.weights.channels]); },
+      [&](std::size_t i, int c) { return double(p.target.data[3 * i + c]); });
+  const int it_rgb = fit_channels(rgb, texture, 3, options);
+  const StencilSystem meta = build_system(
+      f, meta_texture.width, meta_texture.height, 1, [&](std::size_t i) { return f.mask[i] ? 1.0 : 0.0; },
+      [&](std::size_t i, int) { return double(p.z_cache.data[i * p.z_cache.channels]); });
+  const int it_meta = fit_channels(meta, meta_texture, 1, options);
+  ProjectionResult r;
+  r.rgb_render = render_from_frame(f, texture, &p.background, true);
+  r.meta_render = render_from_frame(f, meta_texture, nullptr, false);
+  r.iterations = std::max(it_rgb, it_meta);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.loss = projection_loss(p, texture, meta_texture);
+  return r;
+}
+
+ProjectionResult project_back(const ProjectBackInputs& in, Image& z_cache, Image& texture, Image& meta_texture,
+                              const ProjectionConfig& cfg, ProjectionMask* mask_out) {
+  if (!in.frame) fail("projection: no raster frame");
+  const RasterFrame& f = *in.frame;
+  Mask object(f.width, f.height);
+  if (f.mask.size() != f.pixels()) fail("projection: the raster frame has no mask");
+  for (std::size_t i = 0; i < f.pixels(); ++i) object.data[i] = f.mask[i] != 0;
+  ProjectionMask m = projection_mask(object, in.update_mask, in.z_normals, z_cache, cfg);
+  update_z_cache(z_cache, in.z_normals);
+  ProjectionProblem p;
+  p.frame = in.frame;
+  p.background = in.background;
+  p.target = in.target;
+  p.weights = m.weights;
+  p.z_cache = z_cache;
+  ProjectionResult r;
+  if (cfg.solver == "direct") {
+    r = solve_projection_direct(p, texture, meta_texture);
+  } else if (cfg.solver == "adam") {
+    AdamOptions opt = adam_options_from_config(cfg);
+    r = solve_projection_adam(p, texture, meta_texture, opt);
+  } else {
+    fail("config: projection.solver must be 'direct' or 'adam', got '" + cfg.solver + "'");
+  }
+  if (mask_out) *mask_out = std::move(m);
+  return r;
+}
+
+}  // namespace texture

@@ -1,0 +1,142 @@
+#include "pipeline/paint_run.h"
+
+#include <chrono>
+#include <cstdio>
+
+#include "atlas/unwrap.h"
+#include "core/error.h"
+#include "core/file_util.h"
+#include "core/interrupt.h"
+#include "core/progress.h"
+#include "image/image_io.h"
+#include "io/glb_export.h"
+#include "io/obj_export.h"
+#include "pipeline/run_dir.h"
+#include "pipeline/visuals.h"
+#include "render/camera.h"
+#include "render/rasterizer.h"
+#include "render/texture_sampling.h"
+
+namespace fs = std::filesystem;
+
+namespace texture {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+void write_outputs(const PreparedMesh& prepared, const MethodConfig& config, const Image& texture,
+                   const PaintJob& job) {
+  save_png((job.run_dir / "texture.png").string(), texture);
+  Mesh original = prepared.mesh;  // exports go back to the frame the mesh was read in
+  invert_transform(original, prepared.transform);
+  compute_vertex_normals(original);
+  save_obj((job.run_dir / "mesh.obj").string(), original, &texture);
+  save_glb((job.run_dir / "mesh.glb").string(), original, &texture);
+  if (job.turntable_frames > 0) {
+    const auto frames = render_turntable(prepared.mesh, texture, config, job.turntable_frames, job.turntable_size);
+    fs::create_directories(job.run_dir / "turntable");
+    for (size_t i = 0; i < frames.size(); ++i) {
+      char name[32];
+      std::snprintf(name, sizeof name, "%02zu.png", i);
+      save_png((job.run_dir / "turntable" / name).string(), frames[i]);
+    }
+    save_png((job.run_dir / "turntable.png").string(), horizontal_strip(frames));
+  }
+}
+
+}  // namespace
+
+PreparedMesh prepare_mesh(const std::string& path, const MeshLoadOptions& load, const MethodConfig& config,
+                          bool force_unwrap) {
+  PreparedMesh p;
+  p.mesh = load_mesh(path, load);
+  if (!p.mesh.has_uvs() || force_unwrap) {
+    UnwrapOptions options;
+    options.resolution = config.atlas.texture_size;
+    options.gutter = config.atlas.gutter;
+    unwrap(p.mesh, options);
+    p.unwrapped = true;
+  }
+  p.transform = normalize_mesh(p.mesh, config.geometry.normalize_scale, config.geometry.normalize_y_shift);
+  return p;
+}
+
+std::vector<Image> render_turntable(const Mesh& mesh, const Image& texture, const MethodConfig& config, int frames,
+                                    int size) {
+  std::vector<Image> out;
+  const float white[3] = {1.f, 1.f, 1.f};
+  for (int i = 0; i < frames; ++i) {
+    const ViewSpec view{360.f * static_cast<float>(i) / static_cast<float>(frames), 60.f, 1.5f};
+    const RasterFrame frame = rasterize(mesh, orbit_camera(view, config.camera, size));
+    out.push_back(render_color(frame, texture, white));
+  }
+  return out;
+}
+
+PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& config, const PaintJob& job,
+                           ViewGenerator& generator) {
+  const auto start = std::chrono::steady_clock::now();
+  PaintOutcome outcome;
+  Painter painter(prepared.mesh, config, job.mode, generator, job.painter);
+  const std::uint64_t fingerprint = mesh_fingerprint(prepared.mesh);
+
+  PaintState state;
+  if (job.resume) {
+    auto checkpoint = load_checkpoint(job.run_dir);
+    if (!checkpoint) fail_file(job.run_dir.string(), "no checkpoint to resume from");
+    if (checkpoint->mesh_fingerprint != fingerprint)
+      fail_file(job.run_dir.string(), "the checkpoint belongs to another mesh (or other UVs)");
+    if (checkpoint->seed != config.guide.seed) fail_file(job.run_dir.string(), "the checkpoint has another seed");
+    if (checkpoint->state.texture.width != config.atlas.texture_size)
+      fail_file(job.run_dir.string(), "the checkpoint has another texture size");
+    state = std::move(checkpoint->state);
+  } else {
+    if (fs::exists(checkpoint_path(job.run_dir)))
+      fail_file(job.run_dir.string(), "already holds a run (use --resume to continue it, or another folder)");
+    fs::create_directories(job.run_dir);
+    state = painter.initial_state(job.initial_texture, job.reference_texture);
+  }
+  write_text_atomically(job.run_dir / "config.json", method_config_to_string(config) + "\n");
+
+  const int views = painter.view_count();
+  const int steps = config.guide.num_inference_steps + 1;
+  Progress progress("paint", static_cast<long>(views) * steps, job.quiet);
+  double diffusion_s = 0, projection_s = 0;
+  while (state.next_view < views) {
+    if (interrupt_requested()) break;
+    if (job.stop_after_views >= 0 && state.next_view >= job.stop_after_views) break;
+    const int v = state.next_view;
+    auto on_step = [&](int i, int n) {
+      progress.update(static_cast<long>(v) * steps + i,
+                      "view " + std::to_string(v + 1) + "/" + std::to_string(views) + " step " + std::to_string(i) +
+                          "/" + std::to_string(n));
+    };
+    const auto t0 = std::chrono::steady_clock::now();
+    ViewResult result = painter.paint_view(state, on_step);
+    diffusion_s += seconds_since(t0) - result.projection.seconds;
+    projection_s += result.projection.seconds;
+    if (job.save_view_images) save_view_images(job.run_dir, result, state.texture);
+    save_checkpoint(job.run_dir, Checkpoint{state, config.guide.seed, fingerprint});
+    ++outcome.views_painted;
+    progress.update(static_cast<long>(state.next_view) * steps,
+                    "view " + std::to_string(state.next_view) + "/" + std::to_string(views) +
+                        (result.skipped ? " (skipped: nothing to edit)" : ""));
+  }
+  outcome.complete = state.next_view >= views;
+  if (outcome.complete) {
+    write_outputs(prepared, config, painter.finished_texture(state), job);
+    progress.finish();
+  } else if (!job.quiet) {
+    std::fprintf(stderr, "paint: stopped after view %d of %d; continue with --resume %s\n", state.next_view, views,
+                 job.run_dir.string().c_str());
+  }
+  outcome.seconds = seconds_since(start);
+  outcome.seconds_by_stage = {{"diffusion", diffusion_s},
+                              {"projection", projection_s},
+                              {"other", outcome.seconds - diffusion_s - projection_s}};
+  return outcome;
+}
+
+}  // namespace texture

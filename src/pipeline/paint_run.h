@@ -1,0 +1,54 @@
+// One whole painting (or editing) run: prepare the mesh, paint every view with checkpoints,
+// resume, write the outputs. `texture paint`, `texture edit` and `texture demo` call this.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+
+#include "core/method_config.h"
+#include "geometry/mesh.h"
+#include "io/mesh_io.h"
+#include "pipeline/painter.h"
+
+namespace texture {
+
+// Loads a mesh for painting: unwraps it when it has no UVs (or when asked), normalises it
+// (METHOD.md s2) and returns the transform so exports can go back to the original frame.
+struct PreparedMesh {
+  Mesh mesh;  // normalised, with UVs
+  NormalizeTransform transform;
+  bool unwrapped = false;
+};
+PreparedMesh prepare_mesh(const std::string& path, const MeshLoadOptions& load, const MethodConfig& config,
+                          bool force_unwrap = false);
+
+struct PaintJob {
+  std::filesystem::path run_dir;
+  bool resume = false;
+  int stop_after_views = -1;  // stop (as if interrupted) once this many views are painted
+  PaintMode mode;
+  PainterOptions painter;
+  const Image* initial_texture = nullptr;    // editing
+  const Image* reference_texture = nullptr;  // scribble editing: the original texture
+  int turntable_frames = 8;
+  int turntable_size = 512;
+  bool save_view_images = true;
+  bool quiet = false;
+};
+
+struct PaintOutcome {
+  bool complete = false;
+  int views_painted = 0;  // by this call
+  double seconds = 0;
+  std::map<std::string, double> seconds_by_stage;  // diffusion, projection, other
+};
+
+PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& config, const PaintJob& job,
+                           ViewGenerator& generator);
+
+// Turntable frames on white at polar 60, radius 1.5 (the reference's evaluation views).
+std::vector<Image> render_turntable(const Mesh& mesh, const Image& texture, const MethodConfig& config, int frames,
+                                    int size);
+
+}  // namespace texture

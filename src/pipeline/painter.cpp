@@ -1,0 +1,202 @@
+#include "pipeline/painter.h"
+
+#include <cmath>
+
+#include "core/error.h"
+#include "image/ops.h"
+#include "paint/checkerboard.h"
+#include "paint/crop.h"
+#include "render/camera.h"
+#include "render/rasterizer.h"
+#include "render/texture_padding.h"
+#include "render/texture_sampling.h"
+
+namespace texture {
+namespace {
+
+bool is_sentinel(const float* rgb, const std::array<float, 3>& sentinel, float threshold) {
+  const float l1 = std::fabs(rgb[0] - sentinel[0]) + std::fabs(rgb[1] - sentinel[1]) + std::fabs(rgb[2] - sentinel[2]);
+  return l1 < threshold;
+}
+
+// The reference's use_median render (which is a mean): unpainted texels take the mean colour
+// of the painted ones, so no sentinel colour leaks into the diffusion input.
+Image with_unpainted_as_mean(const Image& texture, const TrimapConfig& cfg) {
+  double sum[3] = {0, 0, 0};
+  size_t n = 0;
+  const size_t texels = static_cast<size_t>(texture.width) * texture.height;
+  for (size_t i = 0; i < texels; ++i) {
+    const float* p = &texture.data[i * 3];
+    if (is_sentinel(p, cfg.default_color, cfg.sentinel_l1)) continue;
+    for (int c = 0; c < 3; ++c) sum[c] += p[c];
+    ++n;
+  }
+  if (n == 0) return texture;  // nothing painted yet: the reference would produce NaN here
+  Image out = texture;
+  for (size_t i = 0; i < texels; ++i)
+    if (is_sentinel(&texture.data[i * 3], cfg.default_color, cfg.sentinel_l1))
+      for (int c = 0; c < 3; ++c) out.data[i * 3 + c] = static_cast<float>(sum[c] / n);
+  return out;
+}
+
+// Colour render with the background image (or colour) wherever the mask is 0.
+Image render_over(const RasterFrame& frame, const Image& texture, const Image& background) {
+  const float black[3] = {0.f, 0.f, 0.f};
+  Image out = render_color(frame, texture, black);
+  for (size_t i = 0; i < frame.pixels(); ++i)
+    if (!frame.mask[i])
+      for (int c = 0; c < 3; ++c) out.data[i * 3 + c] = background.data[i * 3 + c];
+  return out;
+}
+
+
+}  // namespace
+
+PaintMode parse_paint_mode(const std::string& name) {
+  PaintMode m;
+  if (name == "full") return m;
+  if (name == "inpaint") {
+    m.checkerboard = false;
+    return m;
+  }
+  if (name == "keep") {
+    m.checkerboard = false;
+    m.inpainting = false;
+    return m;
+  }
+  if (name == "naive") {
+    m = PaintMode{false, false, false, true};
+    return m;
+  }
+  fail("unknown paint mode '" + name + "' (naive | keep | inpaint | full)");
+}
+
+std::vector<std::uint8_t> painted_texels(const Image& texture, const TrimapConfig& config) {
+  const size_t texels = static_cast<size_t>(texture.width) * texture.height;
+  std::vector<std::uint8_t> painted(texels);
+  for (size_t i = 0; i < texels; ++i)
+    painted[i] = !is_sentinel(&texture.data[i * 3], config.default_color, config.sentinel_l1);
+  return painted;
+}
+
+Painter::Painter(const Mesh& mesh, const MethodConfig& config, PaintMode mode, ViewGenerator& generator,
+                 PainterOptions options)
+    : mesh_(mesh), config_(config), mode_(mode), generator_(generator), options_(std::move(options)) {
+  if (!mesh_.has_uvs()) fail("painting needs a mesh with UVs (unwrap it first)");
+  if (config_.camera.views.empty()) fail("the view list is empty");
+}
+
+Image Painter::background_for(int size) const {
+  if (!options_.background_image.empty()) {
+    if (options_.background_image.width == size && options_.background_image.height == size)
+      return options_.background_image;
+    return resize_bilinear(options_.background_image, size, size);
+  }
+  Image bg(size, size, 3);
+  for (size_t i = 0; i < bg.data.size(); ++i) bg.data[i] = options_.background_color[i % 3];
+  return bg;
+}
+
+PaintState Painter::initial_state(const Image* initial_texture, const Image* reference_texture) const {
+  const int n = config_.atlas.texture_size;
+  PaintState s;
+  s.texture = Image(n, n, 3);
+  for (size_t i = 0; i < s.texture.data.size(); ++i) s.texture.data[i] = config_.trimap.default_color[i % 3];
+  s.meta = Image(n, n, 3, 0.f);
+  if (initial_texture) {
+    if (initial_texture->width != n || initial_texture->height != n || initial_texture->channels != 3)
+      fail("the initial texture must be " + std::to_string(n) + "x" + std::to_string(n) + " RGB");
+    s.texture = *initial_texture;
+  }
+  if (reference_texture) {
+    if (!initial_texture) fail("a reference texture needs the initial texture");
+    if (reference_texture->width != n || reference_texture->height != n || reference_texture->channels != 3)
+      fail("the reference texture must have the same size as the atlas");
+    // TexturedMeshModel: change_mask = |base - edited|.sum(channels) > 0.1 -> meta channel 1.
+    for (size_t t = 0; t < static_cast<size_t>(n) * n; ++t) {
+      float l1 = 0.f;
+      for (int c = 0; c < 3; ++c) l1 += std::fabs(reference_texture->data[t * 3 + c] - initial_texture->data[t * 3 + c]);
+      s.meta.data[t * 3 + 1] = l1 > config_.trimap.edit_change_l1 ? 1.f : 0.f;
+    }
+  }
+  return s;
+}
+
+ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, int)>& on_step) {
+  const int v = state.next_view;
+  if (v < 0 || v >= view_count()) fail("no view " + std::to_string(v) + " to paint");
+  const ViewSpec& view = config_.camera.views[v];
+  const int size = config_.camera.render_size;
+  ViewResult result;
+  result.view_index = v;
+  result.direction = direction_word(view, config_.camera);
+  result.texture_before = state.texture;
+
+  // 1. Render: the raw colour (sentinel kept, for the trimap), the colour with unpainted
+  //    texels as the mean (the diffusion input, from the second view on), the meta-texture.
+  const RasterFrame frame = rasterize(mesh_, orbit_camera(view, config_.camera, size));
+  require_object_in_frame(frame, "view " + std::to_string(v + 1));
+  const Image background = background_for(size);
+  const Image rgb_raw = render_over(frame, state.texture, background);
+  const Image rgb = v > 0 ? render_over(frame, with_unpainted_as_mean(state.texture, config_.trimap), background) : rgb_raw;
+  const Image meta_render = render_texture_values(frame, state.meta);
+
+  // 2. Trimap.
+  TrimapInputs inputs = trimap_inputs_from_render(frame, rgb_raw, meta_render);
+  Trimap trimap = calculate_trimap(inputs, options_.trimap_mode, config_.trimap);
+  if (mode_.naive) {  // ablation A: every view repaints the whole object
+    trimap.update = inputs.mask;
+    trimap.generate = inputs.mask;
+    trimap.refine = Mask(size, size, 0);
+  }
+  result.render = rgb;
+  result.depth = inputs.depth;
+  if (options_.trimap_mode != TrimapMode::generation && trimap.update_ratio < config_.trimap.min_update_ratio) {
+    result.skipped = true;  // editing: nothing worth repainting from here (reference)
+    result.trimap = std::move(trimap);
+    ++state.next_view;
+    return result;
+  }
+
+  // 3. Crop to the object and build the blend masks.
+  const CropBox box = get_nonzero_region(inputs.mask, config_.crop.crop_scale);
+  ViewDiffusionInput input;
+  input.view_index = v;
+  input.direction = result.direction;
+  input.rgb_crop = crop(rgb, box);
+  input.depth_crop = crop(inputs.depth, box);
+  input.update_crop = crop(trimap.update, box);
+  const bool later_view = v > 0 || options_.trimap_mode != TrimapMode::generation;
+  if (mode_.checkerboard && later_view)
+    input.checker_mask = generate_checkerboard(input.update_crop, crop(trimap.refine, box), crop(trimap.generate, box),
+                                               config_.guide.checkerboard_cells, config_.crop.image_size);
+  input.use_inpainting = mode_.inpainting && config_.guide.use_inpainting && v > 0;
+  input.blend_keep = mode_.blend_keep;
+
+  // 4. Diffusion, 5. paste back and project into the atlas.
+  result.diffusion_output = generator_.generate(input, on_step ? on_step : [](int, int) {});
+  result.diffusion_input = input.rgb_crop;
+  const Image rgb_output = paste_output(rgb, result.diffusion_output, box);
+
+  ProjectBackInputs pb;
+  pb.frame = &frame;
+  pb.background = background;
+  pb.target = rgb_output;
+  pb.update_mask = trimap.update;
+  pb.z_normals = inputs.z_normals;
+  Image z_cache = inputs.z_cache;
+  ProjectionMask mask;
+  result.projection = project_back(pb, z_cache, state.texture, state.meta, config_.projection, &mask);
+  result.projection_weights = mask.weights;
+  result.trimap = std::move(trimap);
+  ++state.next_view;
+  return result;
+}
+
+Image Painter::finished_texture(const PaintState& state) const {
+  Image out = state.texture;
+  fill_and_pad_atlas(out, painted_texels(state.texture, config_.trimap), config_.atlas.gutter);
+  return out;
+}
+
+}  // namespace texture

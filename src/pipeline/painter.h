@@ -1,0 +1,112 @@
+// TEXTure's painting loop (METHOD.md s4): one view at a time, render -> trimap -> crop ->
+// diffusion -> paste -> project back into the atlas. The diffusion half sits behind
+// ViewGenerator so this file needs no libtorch and the loop reads like the method.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "core/method_config.h"
+#include "geometry/mesh.h"
+#include "image/image.h"
+#include "image/mask.h"
+#include "paint/projection.h"
+#include "paint/trimap.h"
+
+namespace texture {
+
+// Ablation modes of the paper's figure (A-D): what the sampling loop may use.
+struct PaintMode {
+  bool blend_keep = true;   // B: keep regions blended with the noised render
+  bool inpainting = true;   // C: inpainting UNet on iterations 11..19 from the second view on
+  bool checkerboard = true; // D: checkerboard mask on refine regions
+  bool naive = false;       // A: repaint the whole object every view
+};
+PaintMode parse_paint_mode(const std::string& name);  // naive | keep | inpaint | full
+
+// What the diffusion half of one view receives, cropped to the object box.
+struct ViewDiffusionInput {
+  int view_index = 0;      // position in the schedule, 0-based
+  std::string direction;   // direction word appended to the prompt ("front", ...)
+  Image rgb_crop;          // 3 channels in [0, 1]
+  Image depth_crop;        // 1 channel, normalised depth (0 background, object [0.5, 1])
+  Mask update_crop;        // trimap update mask at crop resolution
+  Mask checker_mask;       // image_size x image_size blend mask for the first iterations; empty = none
+  bool use_inpainting = false;
+  bool blend_keep = true;
+};
+
+class ViewGenerator {
+ public:
+  virtual ~ViewGenerator() = default;
+  // The painted crop, image_size x image_size, 3 channels in [0, 1]. `on_step(i, n)` reports
+  // sampling progress.
+  virtual Image generate(const ViewDiffusionInput& input, const std::function<void(int, int)>& on_step) = 0;
+};
+
+// The state that survives between views (and in checkpoints).
+struct PaintState {
+  int next_view = 0;  // views [0, next_view) are painted
+  Image texture;      // atlas, 3 channels; unpainted texels hold trimap.default_color
+  Image meta;         // meta-texture: 0 best z-normal so far, 1 edited mask, 2 unused
+};
+
+// Everything one painted view produced, for debug images and tests.
+struct ViewResult {
+  int view_index = 0;
+  bool skipped = false;  // editing: update area below trimap.min_update_ratio
+  std::string direction;
+  Image render;        // the render the crop came from
+  Image depth;         // normalised depth, 1 channel
+  Trimap trimap;
+  Image diffusion_input;   // the crop
+  Image diffusion_output;  // image_size^2
+  Image projection_weights;  // m_s
+  ProjectionResult projection;
+  Image texture_before;
+};
+
+struct PainterOptions {
+  std::array<float, 3> background_color{0.f, 0.8f, 0.f};  // reference's use_background_color green
+  Image background_image;  // if not empty: resized to the render size and used instead
+  TrimapMode trimap_mode = TrimapMode::generation;
+};
+
+class Painter {
+ public:
+  // `mesh` must be normalised (geometry/mesh.h normalize_mesh) and have UVs.
+  Painter(const Mesh& mesh, const MethodConfig& config, PaintMode mode, ViewGenerator& generator,
+          PainterOptions options = {});
+
+  // Fresh state: sentinel atlas of atlas.texture_size, empty meta-texture. With an initial
+  // texture (editing) the atlas starts from it; for scribble editing the initial texture is
+  // the scribbled one and the reference texture the original, and meta channel 1 marks the
+  // texels where the two differ (L1 > trimap.edit_change_l1), as TexturedMeshModel does.
+  PaintState initial_state(const Image* initial_texture = nullptr, const Image* reference_texture = nullptr) const;
+
+  // Paints view state.next_view and advances it.
+  ViewResult paint_view(PaintState& state, const std::function<void(int, int)>& on_step = {});
+
+  // After the last view: never-painted texels get the mean painted colour, painted texels are
+  // padded across chart borders by atlas.gutter texels.
+  Image finished_texture(const PaintState& state) const;
+
+  int view_count() const { return static_cast<int>(config_.camera.views.size()); }
+  const MethodConfig& config() const { return config_; }
+
+ private:
+  Image background_for(int size) const;
+
+  const Mesh& mesh_;
+  MethodConfig config_;
+  PaintMode mode_;
+  ViewGenerator& generator_;
+  PainterOptions options_;
+};
+
+// Texels that hold a painted colour (L1 distance to the sentinel >= trimap.sentinel_l1).
+std::vector<std::uint8_t> painted_texels(const Image& texture, const TrimapConfig& config);
+
+}  // namespace texture

@@ -1,0 +1,55 @@
+// Cross-checks the renderer's camera against the independent checker
+// /work/shared/tools/camera_check.py (its own numpy rasteriser of the reference camera):
+// the silhouette must match with IoU >= 0.97 and not fit better upside down or mirrored.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "core/method_config.h"
+#include "geometry/mesh.h"
+#include "image/image_io.h"
+#include "io/mesh_io.h"
+#include "render/camera.h"
+#include "render/rasterizer.h"
+#include "support/test_support.h"
+
+namespace texture {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(CameraCheck, CowMaskMatchesTheIndependentCheckerAtThreeViews) {
+  const fs::path meshes = test::cgal_meshes_dir();
+  if (meshes.empty()) GTEST_SKIP() << "libcgal-demo data not installed";
+  const fs::path cow = meshes / "cow.off";
+  const fs::path checker = test::shared_dir() / "tools" / "camera_check.py";
+  ASSERT_TRUE(fs::exists(checker)) << checker;
+  const MethodConfig config;
+  Mesh mesh = load_mesh(cow.string());
+  normalize_mesh(mesh, config.geometry.normalize_scale, config.geometry.normalize_y_shift);
+  const fs::path dir = test::temp_dir("render_camera_check");
+  for (const ViewSpec& view : {ViewSpec{0, 60, 1.5f}, ViewSpec{270, 60, 1.5f}, ViewSpec{135, 30, 1.2f}}) {
+    const RasterFrame frame = rasterize(mesh, orbit_camera(view, config.camera, 256));
+    Image mask(frame.width, frame.height, 1);
+    for (std::size_t i = 0; i < frame.pixels(); ++i) mask.data[i] = frame.mask[i] ? 1.f : 0.f;
+    const fs::path png = dir / ("mask_" + std::to_string(static_cast<int>(view.azimuth_deg)) + ".png");
+    save_png(png.string(), mask);
+    const std::string cmd = "python3 " + test::shell_quote(checker.string()) + " " + test::shell_quote(cow.string()) +
+                            " " + test::shell_quote(png.string()) + " " + std::to_string(view.azimuth_deg) + " " +
+                            std::to_string(view.polar_deg) + " " + std::to_string(view.radius) + " > " +
+                            test::shell_quote((dir / "check.txt").string()) + " 2>&1";
+    const int rc = std::system(cmd.c_str());
+    std::string report;
+    if (FILE* f = std::fopen((dir / "check.txt").c_str(), "r")) {
+      char buf[512];
+      while (std::fgets(buf, sizeof buf, f)) report += buf;
+      std::fclose(f);
+    }
+    EXPECT_EQ(rc, 0) << report;
+    EXPECT_NE(report.find("IoU"), std::string::npos) << report;
+  }
+}
+
+}  // namespace
+}  // namespace texture

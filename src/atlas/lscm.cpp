@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
@@ -171,8 +169,8 @@ double interior_total_curvature(const ChartMesh& chart, bool* has_border) {
     }
   double total = 0;
   for (size_t v = 0; v < angle_sum.size(); ++v)
-    if (!border[v]) total += std::abs(2 * 3.14159265358979323846 - angle_sum[v]);
-  return total;
+    if (!border[v]) total += 2 * 3.14159265358979323846 - angle_sum[v];
+  return std::abs(total);
 }
 
 bool border_self_intersects(const ChartMesh& chart, const std::vector<Eigen::Vector2d>& uv) {
@@ -218,7 +216,6 @@ bool border_self_intersects(const ChartMesh& chart, const std::vector<Eigen::Vec
           const Eigen::Vector2d &c = uv[ja], &d = uv[jb];
           const int o1 = orient(a, b, c), o2 = orient(a, b, d), o3 = orient(c, d, a), o4 = orient(c, d, b);
           if (o1 * o2 < 0 && o3 * o4 < 0) {
-            if (getenv("ATLAS_DEBUG") && chart.triangles.size() < 40) fprintf(stderr, "cross %d-%d x %d-%d: (%g %g)-(%g %g) x (%g %g)-(%g %g)\n", ia, ib, ja, jb, a.x(), a.y(), b.x(), b.y(), c.x(), c.y(), d.x(), d.y());
             return true;
           }
         }

@@ -31,10 +31,11 @@ struct ChartDistortion {
 };
 ChartDistortion measure_chart(const ChartMesh& chart, const std::vector<Eigen::Vector2d>& uv);
 
-// Total absolute Gaussian curvature (angle defect) over the chart's interior vertices, and
+// |total Gaussian curvature| (sum of angle defects) over the chart's interior vertices, and
 // whether the chart has a border at all. A closed chart cannot be flattened, and one with a
-// large total curvature cannot be flattened conformally without large area distortion, so
-// the caller splits those without trying.
+// large net curvature (a spherical cap of half-angle t holds 2 pi (1 - cos t)) cannot be
+// flattened conformally without large area distortion, so the caller splits those without
+// trying. Signed: the bumps and dents of a scanned surface cancel, as they do for stretch.
 double interior_total_curvature(const ChartMesh& chart, bool* has_border);
 
 // True when two border edges of the flattened chart cross (the chart overlaps itself even

@@ -1,13 +1,12 @@
 #include "atlas/pack.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <numeric>
+#include <thread>
 
 #include "core/error.h"
 
@@ -39,14 +38,6 @@ std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
   h.resize(k - 1);
   return h;
 }
-
-// A chart's footprint at one scale: the conservative raster R (every texel the chart touches)
-// and, per column, the lowest texel of R dilated by the gutter and the highest texel of R.
-struct Footprint {
-  int width = 0, height = 0;  // bitmap size, gutter margin included
-  std::vector<int> bottom;    // per column: lowest row of dilate(R, gutter), or INT_MAX if empty
-  std::vector<int> top;       // per column: highest row of R, or -1 if empty
-};
 
 // Conservative rasterisation: texel (i, j) = [i, i+1] x [j, j+1] is set when the triangle
 // touches it (separating axis test), with a small margin for float rounding of the output UVs.
@@ -92,15 +83,7 @@ Eigen::Vector2d to_local(const Eigen::Vector2d& p, double scale, int gutter) {
   return p * scale + Eigen::Vector2d(gutter, gutter);
 }
 
-// Texel (i, j) of a w x h bitmap after `turns` quarter turns (counter-clockwise).
-void turn_texel(int turns, int w, int h, int i, int j, int* ti, int* tj) {
-  switch (turns) {
-    case 0: *ti = i, *tj = j; break;
-    case 1: *ti = h - 1 - j, *tj = i; break;
-    case 2: *ti = w - 1 - i, *tj = h - 1 - j; break;
-    default: *ti = j, *tj = w - 1 - i; break;
-  }
-}
+// A point of a w x h footprint after `turns` quarter turns (counter-clockwise).
 Eigen::Vector2d turn_point(int turns, int w, int h, const Eigen::Vector2d& p) {
   switch (turns) {
     case 0: return p;
@@ -110,37 +93,60 @@ Eigen::Vector2d turn_point(int turns, int w, int h, const Eigen::Vector2d& p) {
   }
 }
 
-// The four turned footprints of one chart at one scale.
+// A chart's footprint at one scale, in one of four quarter turns: the texels of its
+// conservative raster R, and per row the span of R dilated by the gutter (rows are treated
+// as solid between their ends, which costs little for compact charts).
+// Quarter turns tried per chart (0 and 90 degrees: the other two add little to a first fit).
+constexpr int kTurns = 2;
+
+struct Footprint {
+  int width = 0, height = 0;  // gutter margin included
+  std::vector<int> lo, hi;    // per row: first and last column of dilate(R), lo > hi if empty
+  std::vector<std::array<int, 3>> runs;    // texels of R as row runs (row, first, last)
+};
+
 void footprints(const PackChart& chart, const Eigen::Vector2d& extent, double scale, int gutter,
-                Footprint out[4]) {
+                Footprint out[kTurns]) {
   const int w = static_cast<int>(std::floor(extent.x() * scale + 1e-3)) + 1 + 2 * gutter;
   const int h = static_cast<int>(std::floor(extent.y() * scale + 1e-3)) + 1 + 2 * gutter;
   std::vector<Eigen::Vector2d> local(chart.points.size());
   for (size_t i = 0; i < local.size(); ++i) local[i] = to_local(chart.points[i], scale, gutter);
   std::vector<std::uint8_t> r;
   rasterise(local, chart.triangles, w, h, &r);
-  // Column-wise: lowest texel of R minus the gutter (a square dilation reaches `gutter`
-  // columns to each side too), highest texel of R.
-  std::vector<int> low(w, std::numeric_limits<int>::max()), high(w, -1);
-  for (int turns = 0; turns < 4; ++turns) {
+  for (int turns = 0; turns < kTurns; ++turns) {
     Footprint& f = out[turns];
     f.width = (turns % 2) ? h : w;
     f.height = (turns % 2) ? w : h;
-    std::vector<int> col_low(f.width, std::numeric_limits<int>::max()), col_high(f.width, -1);
-    for (int j = 0; j < h; ++j)
-      for (int i = 0; i < w; ++i) {
-        if (!r[static_cast<size_t>(j) * w + i]) continue;
-        int ti, tj;
-        turn_texel(turns, w, h, i, j, &ti, &tj);
-        col_low[ti] = std::min(col_low[ti], tj);
-        col_high[ti] = std::max(col_high[ti], tj);
+    std::vector<int> row_lo(f.height, std::numeric_limits<int>::max()), row_hi(f.height, -1);
+    f.runs.clear();
+    // Walk the turned bitmap row by row (texel (ti, tj) of the turned footprint is texel
+    // (tj, h - 1 - ti) of the unturned one after a quarter turn).
+    for (int tj = 0; tj < f.height; ++tj) {
+      int start = -1;
+      for (int ti = 0; ti <= f.width; ++ti) {
+        bool set = false;
+        if (ti < f.width) {
+          const int i = turns ? tj : ti, j = turns ? h - 1 - ti : tj;
+          set = r[static_cast<size_t>(j) * w + i] != 0;
+        }
+        if (set && start < 0) start = ti;
+        if (!set && start >= 0) {
+          f.runs.push_back({tj, start, ti - 1});
+          row_lo[tj] = std::min(row_lo[tj], start);
+          row_hi[tj] = std::max(row_hi[tj], ti - 1);
+          start = -1;
+        }
       }
-    f.bottom.assign(f.width, std::numeric_limits<int>::max());
-    f.top = col_high;
-    for (int c = 0; c < f.width; ++c) {
-      if (col_high[c] < 0) continue;
-      for (int d = std::max(0, c - gutter); d <= std::min(f.width - 1, c + gutter); ++d)
-        f.bottom[d] = std::min(f.bottom[d], col_low[c] - gutter);
+    }
+    // Square dilation of the row spans by the gutter.
+    f.lo.assign(f.height, std::numeric_limits<int>::max());
+    f.hi.assign(f.height, -1);
+    for (int j = 0; j < f.height; ++j) {
+      if (row_hi[j] < 0) continue;
+      for (int d = std::max(0, j - gutter); d <= std::min(f.height - 1, j + gutter); ++d) {
+        f.lo[d] = std::min(f.lo[d], std::max(0, row_lo[j] - gutter));
+        f.hi[d] = std::max(f.hi[d], std::min(f.width - 1, row_hi[j] + gutter));
+      }
     }
   }
 }
@@ -149,78 +155,128 @@ struct Placement {
   int turns = 0, x = 0, y = 0, width = 0, height = 0;
 };
 
-// Tetris packing at one scale; false when some chart does not fit.
-bool try_pack_impl(const std::vector<PackChart>& charts, const std::vector<Eigen::Vector2d>& extents,
-              const std::vector<int>& order, double scale, int resolution, int gutter,
-              std::vector<Placement>* placements);
+// The atlas as an occupancy grid with, per texel, the length of the free run starting there
+// (so a row span is tested in O(1) and a blocked position skips past the obstacle at once).
+// The grid has a `margin` border on every side where only gutters may go.
+class Occupancy {
+ public:
+  // Empties the grid (buffers are kept between trials: fresh pages cost more than the fill).
+  void reset(int size) {
+    size_ = size;
+    occupied_.assign(static_cast<size_t>(size_) * size_, 0);
+    run_.resize(static_cast<size_t>(size_) * size_);
+    row_max_.resize(size_);
+    for (int y = 0; y < size_; ++y) update_row(y);
+  }
+  int size() const { return size_; }
+  int run(int x, int y) const { return run_[static_cast<size_t>(y) * size_ + x]; }
+  int row_max(int y) const { return row_max_[y]; }
+  void occupy_run(int x0, int x1, int y) {
+    std::fill_n(&occupied_[static_cast<size_t>(y) * size_ + x0], x1 - x0 + 1, std::uint8_t{1});
+  }
+  // Refreshes the free runs of rows y0..y1 after occupy() calls.
+  void update_rows(int y0, int y1) {
+    for (int y = std::max(0, y0); y <= std::min(size_ - 1, y1); ++y) update_row(y);
+  }
+
+ private:
+  void update_row(int y) {
+    const std::uint8_t* occ = &occupied_[static_cast<size_t>(y) * size_];
+    int* run = &run_[static_cast<size_t>(y) * size_];
+    int next = 0, best = 0;
+    for (int x = size_ - 1; x >= 0; --x) {
+      next = occ[x] ? 0 : next + 1;
+      run[x] = next;
+      best = std::max(best, next);
+    }
+    row_max_[y] = best;
+  }
+  int size_ = 0;
+  std::vector<std::uint8_t> occupied_;
+  std::vector<int> run_;
+  std::vector<int> row_max_;
+};
+
+// Bottom-left first fit: the lowest, then leftmost, position where the footprint's gutter
+// spans cover only free texels. Returns false when there is none at or below `max_y`.
+bool first_fit(const Occupancy& occ, const Footprint& f, int max_y, int* best_x, int* best_y) {
+  const int n = occ.size();
+  if (f.width > n || f.height > n) return false;
+  std::vector<int> rows;  // rows with a span, widest first (they fail soonest)
+  for (int j = 0; j < f.height; ++j)
+    if (f.hi[j] >= f.lo[j]) rows.push_back(j);
+  std::stable_sort(rows.begin(), rows.end(), [&](int a, int b) { return f.hi[a] - f.lo[a] > f.hi[b] - f.lo[b]; });
+  if (rows.empty()) return false;
+  const int widest = f.hi[rows[0]] - f.lo[rows[0]] + 1;
+  // The leftmost fit in row y, or -1.
+  auto fit_in_row = [&](int y) {
+    for (int j : rows)
+      if (occ.row_max(y + j) < f.hi[j] - f.lo[j] + 1) return -1;
+    if (occ.row_max(y + rows[0]) < widest) return -1;
+    size_t first = 0;  // the row that failed last is tried first
+    for (int x = 0; x + f.width <= n;) {
+      bool fits = true;
+      for (size_t k = 0; k < rows.size(); ++k) {
+        const int j = rows[(first + k) % rows.size()];
+        const int start = x + f.lo[j], need = f.hi[j] - f.lo[j] + 1;
+        const int free_run = occ.run(start, y + j);
+        if (free_run < need) {
+          // The first occupied texel at or after `start` blocks every x up to it.
+          x = start + free_run + 1 - f.lo[j];
+          first = (first + k) % rows.size();
+          fits = false;
+          break;
+        }
+      }
+      if (fits) return x;
+    }
+    return -1;
+  };
+  // Rows are scanned in steps of an eighth of the footprint's height, then the rows just
+  // below the first hit are scanned one by one: nearly the exact bottom-left position for a
+  // fraction of the work on big charts.
+  const int step = std::max(1, f.height / 8);
+  const int last = std::min(n - f.height, max_y);
+  for (int y = 0; y <= last; y += step) {
+    const int x = fit_in_row(y);
+    if (x < 0) continue;
+    *best_x = x, *best_y = y;
+    for (int below = y - 1; below > y - step && below >= 0; --below) {
+      const int xb = fit_in_row(below);
+      if (xb >= 0) *best_x = xb, *best_y = below;
+    }
+    return true;
+  }
+  return false;
+}
+
+// Packing at one scale; false when some chart does not fit.
 bool try_pack(const std::vector<PackChart>& charts, const std::vector<Eigen::Vector2d>& extents,
               const std::vector<int>& order, double scale, int resolution, int gutter,
-              std::vector<Placement>* placements) {
-  auto t0 = std::chrono::steady_clock::now();
-  bool ok = try_pack_impl(charts, extents, order, scale, resolution, gutter, placements);
-  if (getenv("ATLAS_DEBUG")) fprintf(stderr, "try_pack scale %g ok %d %.3f s\n", scale, ok, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  return ok;
-}
-bool try_pack_impl(const std::vector<PackChart>& charts, const std::vector<Eigen::Vector2d>& extents,
-              const std::vector<int>& order, double scale, int resolution, int gutter,
-              std::vector<Placement>* placements) {
+              Occupancy& occ, std::vector<Placement>* placements) {
   placements->assign(charts.size(), {});
-  std::vector<int> horizon(resolution, 0);  // first free row of each column
-  Footprint fp[4];
+  // The grid is the atlas with a `gutter` ring around it: a footprint (R plus its gutter
+  // margin) must lie in the grid, so R itself lies in the atlas, while gutters may hang over
+  // the atlas border.
+  occ.reset(resolution + 2 * gutter);
+  const int n = occ.size();
+  Footprint fp[kTurns];
   for (int index : order) {
     footprints(charts[index], extents[index], scale, gutter, fp);
-    double best_cost = std::numeric_limits<double>::infinity();
-    Placement best;
-    for (int turns = 0; turns < 4; ++turns) {
-      const Footprint& f = fp[turns];
-      // Cost of dropping the chart at column x0: the area wasted between the horizon and the
-      // chart's bottom profile, ties to the lower top. The gutter margin may hang over the
-      // atlas border; the chart itself may not.
-      auto evaluate = [&](int x0, Placement* p) {
-        int y0 = -gutter;
-        long under = 0, bottom_sum = 0;
-        int columns = 0;
-        for (int c = 0; c < f.width; ++c) {
-          const int x = x0 + c;
-          if (x < 0 || x >= resolution || f.bottom[c] == std::numeric_limits<int>::max()) continue;
-          y0 = std::max(y0, horizon[x] - f.bottom[c]);
-          under += horizon[x];
-          bottom_sum += f.bottom[c];
-          ++columns;
-        }
-        if (y0 + f.height > resolution + gutter) return std::numeric_limits<double>::infinity();
-        *p = {turns, x0, y0, f.width, f.height};
-        return static_cast<double>(columns) * y0 + bottom_sum - under + 1e-3 * (y0 + f.height);
-      };
-      // Coarse to fine: every stride-th column, then every column around the best one. The
-      // horizon is piecewise flat at chart scale, so this loses little and saves most work.
-      const int first = -gutter, last = resolution + gutter - f.width;
-      const int stride = std::clamp(f.width / 4, 1, 8);
-      double turn_cost = std::numeric_limits<double>::infinity();
-      int turn_x = first;
-      Placement p;
-      for (int x0 = first; x0 <= last; x0 += stride) {
-        const double c = evaluate(x0, &p);
-        if (c < turn_cost) turn_cost = c, turn_x = x0;
-      }
-      if (stride > 1 && std::isfinite(turn_cost))
-        for (int x0 = std::max(first, turn_x - stride + 1); x0 <= std::min(last, turn_x + stride - 1); ++x0) {
-          const double c = evaluate(x0, &p);
-          if (c < turn_cost) turn_cost = c, turn_x = x0;
-        }
-      if (std::isfinite(turn_cost) && turn_cost < best_cost) {
-        best_cost = evaluate(turn_x, &p);
-        best = p;
+    int best_turn = -1, best_x = 0, best_y = n;
+    for (int turns = 0; turns < kTurns; ++turns) {
+      int x = 0, y = 0;
+      if (first_fit(occ, fp[turns], best_y - 1, &x, &y) &&
+          (y < best_y || (y == best_y && x < best_x))) {
+        best_turn = turns, best_x = x, best_y = y;
       }
     }
-    if (!std::isfinite(best_cost)) return false;
-    const Footprint& f = fp[best.turns];
-    for (int c = 0; c < f.width; ++c) {
-      const int x = best.x + c;
-      if (x < 0 || x >= resolution || f.top[c] < 0) continue;
-      horizon[x] = std::max(horizon[x], best.y + f.top[c] + 1);
-    }
-    (*placements)[index] = best;
+    if (best_turn < 0) return false;
+    const Footprint& f = fp[best_turn];
+    for (const auto& run : f.runs) occ.occupy_run(best_x + run[1], best_x + run[2], best_y + run[0]);
+    occ.update_rows(best_y, best_y + f.height - 1);
+    // Grid coordinates include the margin; atlas texel = grid - margin.
+    (*placements)[index] = {best_turn, best_x - gutter, best_y - gutter, f.width, f.height};
   }
   return true;
 }
@@ -248,7 +304,7 @@ double min_area_box_angle(const std::vector<Eigen::Vector2d>& points) {
       y0 = std::min(y0, p.dot(uy)), y1 = std::max(y1, p.dot(uy));
     }
     const double area = (x1 - x0) * (y1 - y0);
-    if (area < best_area - 1e-12 * best_area) {
+    if (area < best_area * (1 - 1e-12)) {
       best_area = area;
       best_angle = -std::atan2(d.y(), d.x());
     }
@@ -292,29 +348,42 @@ PackResult pack_charts(std::vector<PackChart>& charts, int resolution, int gutte
     return ha != hb ? ha > hb : extents[a].x() > extents[b].x();
   });
 
-  std::vector<Placement> placements, best_placements;
+  // Two scales are tried at a time (one on a second thread): the search is the same whatever
+  // the machine, so the atlas is too.
+  std::vector<Placement> best_placements;
+  Occupancy grids[2];
+  auto try_two = [&](double s1, double s2, int g, bool ok[2], std::vector<Placement> out[2]) {
+    std::thread second([&] { ok[1] = try_pack(charts, extents, order, s2, resolution, g, grids[1], &out[1]); });
+    ok[0] = try_pack(charts, extents, order, s1, resolution, g, grids[0], &out[0]);
+    second.join();
+  };
   for (int g = gutter;; g = g / 2) {
-    // No chart can be denser than filling the whole atlas; start a bit below that.
+    // No chart can be denser than filling the whole atlas; first-fit packing reaches about
+    // two thirds of that, so the search starts there.
     const double full = total_area > 0 ? resolution / std::sqrt(total_area) : 1.0;
-    double hi = full, lo = 0, s = full * 0.85;
-    // Find a scale that fits, shrinking geometrically.
-    for (int tries = 0; tries < 60; ++tries) {
-      if (try_pack(charts, extents, order, s, resolution, g, &placements)) {
-        lo = s;
-        best_placements = placements;
-        break;
+    double hi = full, lo = 0;
+    bool ok[2];
+    std::vector<Placement> out[2];
+    for (double s = full * 0.86; s > full * 1e-4 && lo == 0; s *= 0.9 * 0.9) {
+      try_two(s, s * 0.9, g, ok, out);
+      if (ok[0]) {
+        lo = s, best_placements = out[0];
+      } else if (ok[1]) {
+        hi = s, lo = s * 0.9, best_placements = out[1];
+      } else {
+        hi = s * 0.9;
       }
-      hi = s;
-      s *= 0.85;
     }
     if (lo > 0) {
-      for (int it = 0; it < 6 && hi - lo > 4e-3 * lo; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        if (try_pack(charts, extents, order, mid, resolution, g, &placements)) {
-          lo = mid;
-          best_placements = placements;
+      for (int round = 0; round < 4 && hi - lo > 5e-3 * lo; ++round) {
+        const double m1 = lo + (hi - lo) / 3, m2 = lo + 2 * (hi - lo) / 3;
+        try_two(m2, m1, g, ok, out);
+        if (ok[0]) {
+          lo = m2, best_placements = out[0];
+        } else if (ok[1]) {
+          hi = m2, lo = m1, best_placements = out[1];
         } else {
-          hi = mid;
+          hi = m1;
         }
       }
       result.texels_per_unit = lo;

@@ -99,8 +99,8 @@ FlatChart single_face(const Surface& surface, int face) {
 
 // Flattens a chart; a chart that folds or stretches too much is cut into smaller charts
 // (a tighter normal cone) and each is flattened again.
-void flatten_or_split(const Surface& surface, const std::vector<int>& faces, double angle,
-                      const UnwrapOptions& options, std::vector<FlatChart>* out) {
+void flatten_or_split(const Surface& surface, const std::vector<int>& faces, const UnwrapOptions& options,
+                      std::vector<FlatChart>* out) {
   if (faces.size() == 1) {
     out->push_back(single_face(surface, faces[0]));
     return;
@@ -112,7 +112,7 @@ void flatten_or_split(const Surface& surface, const std::vector<int>& faces, dou
   if (has_border && curvature <= options.max_chart_curvature && atlas::lscm_flatten(m, &chart.uv)) {
     const atlas::ChartDistortion d = atlas::measure_chart(m, chart.uv);
     const bool crossing = atlas::border_self_intersects(m, chart.uv);
-    if (getenv("ATLAS_DEBUG") && faces.size() > 20) fprintf(stderr, "chart %zu faces: flipped %d l2 %.4f crossing %d\n", faces.size(), d.flipped, d.stretch_l2, crossing);
+    if (getenv("ATLAS_DEBUG")) fprintf(stderr, "chart %zu faces: flipped %d l2 %.4f crossing %d curv %.2f\n", faces.size(), d.flipped, d.stretch_l2, crossing, curvature);
     if (d.flipped == 0 && d.stretch_l2 <= options.max_chart_stretch && !crossing) {
       if (d.orientation < 0)  // mirrored as a whole: mirror back so every chart faces up
         for (auto& p : chart.uv) p.x() = -p.x();
@@ -131,7 +131,43 @@ void flatten_or_split(const Surface& surface, const std::vector<int>& faces, dou
     return;
   }
   for (const auto& part : parts)
-    if (!part.empty()) flatten_or_split(surface, part, angle, options, out);
+    if (!part.empty()) flatten_or_split(surface, part, options, out);
+}
+
+// Region growing leaves slivers (a face or two that no chart could take because of the
+// normal cone or the fan rule). Each becomes part of the neighbouring chart it shares most
+// edges with; flatten_or_split then checks the bigger chart like any other.
+void absorb_small_charts(const Surface& surface, int min_faces, std::vector<int>* chart_of, int count) {
+  if (min_faces <= 1) return;
+  std::vector<int> size(count, 0);
+  for (int c : *chart_of)
+    if (c >= 0) ++size[c];
+  const int nf = static_cast<int>(chart_of->size());
+  // A few sweeps: a sliver next to another sliver joins once its neighbour has grown.
+  for (int sweep = 0; sweep < 4; ++sweep) {
+    bool changed = false;
+    for (int f = 0; f < nf; ++f) {
+      const int c = (*chart_of)[f];
+      if (c < 0 || size[c] >= min_faces) continue;
+      int best = -1, best_shared = 0;
+      for (int k = 0; k < 3; ++k) {
+        const int g = surface.neighbor[f][k];
+        if (g < 0) continue;
+        const int d = (*chart_of)[g];
+        if (d < 0 || d == c) continue;
+        int shared = 0;
+        for (int j = 0; j < 3; ++j) shared += surface.neighbor[f][j] >= 0 && (*chart_of)[surface.neighbor[f][j]] == d;
+        if (shared > best_shared || (shared == best_shared && best >= 0 && size[d] > size[best]))
+          best = d, best_shared = shared;
+      }
+      if (best < 0) continue;
+      (*chart_of)[f] = best;
+      --size[c];
+      ++size[best];
+      changed = true;
+    }
+    if (!changed) break;
+  }
 }
 
 void check_options(const UnwrapOptions& o) {
@@ -158,20 +194,18 @@ UnwrapStats unwrap(Mesh& mesh, const UnwrapOptions& options) {
     if (surface.usable[f]) usable.push_back(f);
   const double angle = options.max_normal_deviation_deg * kPi / 180.0;
   int count = 0;
-  const std::vector<int> label = atlas::grow_charts(surface, usable, angle, &count);
+  std::vector<int> label = atlas::grow_charts(surface, usable, angle, &count);
+  std::vector<int> chart_of(nf, -1);
+  for (size_t i = 0; i < usable.size(); ++i) chart_of[usable[i]] = label[i];
+  absorb_small_charts(surface, options.min_chart_faces, &chart_of, count);
   std::vector<std::vector<int>> initial(count);
-  for (size_t i = 0; i < usable.size(); ++i) initial[label[i]].push_back(usable[i]);
+  for (int f : usable) initial[chart_of[f]].push_back(f);
+  initial.erase(std::remove_if(initial.begin(), initial.end(), [](const auto& c) { return c.empty(); }),
+                initial.end());
+  count = static_cast<int>(initial.size());
 
   // Charts flatten independently; each worker writes only its own slots, so the result does
   // not depend on the thread count or scheduling.
-  if (getenv("ATLAS_DEBUG")) {
-    std::vector<int> sizes;
-    for (auto& c : initial) sizes.push_back(c.size());
-    std::sort(sizes.rbegin(), sizes.rend());
-    fprintf(stderr, "initial charts %d:", count);
-    for (size_t i = 0; i < sizes.size(); ++i) if (i < 40 || i % 20 == 0) fprintf(stderr, " %d", sizes[i]);
-    fprintf(stderr, "\n");
-  }
   std::vector<std::vector<FlatChart>> flat(count);
   int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::max(1, std::min(threads, count));
@@ -179,7 +213,7 @@ UnwrapStats unwrap(Mesh& mesh, const UnwrapOptions& options) {
   std::vector<std::exception_ptr> errors(threads);
   auto work = [&](int worker) {
     try {
-      for (int c; (c = next.fetch_add(1)) < count;) flatten_or_split(surface, initial[c], angle, options, &flat[c]);
+      for (int c; (c = next.fetch_add(1)) < count;) flatten_or_split(surface, initial[c], options, &flat[c]);
     } catch (...) {
       errors[worker] = std::current_exception();
       next = count;  // the others stop after their current chart
@@ -243,6 +277,17 @@ UnwrapStats unwrap(Mesh& mesh, const UnwrapOptions& options) {
     mesh.uv_faces[f] = Eigen::Vector3i(uv, uv, uv);
   }
 
+  UnwrapStats stats = atlas::measure_atlas(mesh, options.resolution);
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return stats;
+}
+
+UnwrapStats ensure_uvs(Mesh& mesh, const UnwrapOptions& options, bool reunwrap, bool* kept) {
+  const bool keep = mesh.has_uvs() && !reunwrap;
+  if (kept) *kept = keep;
+  if (!keep) return unwrap(mesh, options);
+  check_options(options);
+  const auto start = std::chrono::steady_clock::now();
   UnwrapStats stats = atlas::measure_atlas(mesh, options.resolution);
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return stats;

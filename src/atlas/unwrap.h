@@ -16,14 +16,16 @@ struct UnwrapOptions {
   int gutter = MethodConfig().atlas.gutter;            // empty texels between charts
   // Segmentation: a face joins a chart only while its normal stays within this angle of the
   // chart's mean normal (the normal cone bounds the chart's curvature, hence its stretch).
-  double max_normal_deviation_deg = 45.0;
+  double max_normal_deviation_deg = 90.0;
   // A chart whose parameterisation exceeds this area-weighted L2 stretch (Sander 2001, with
   // the chart's own area normalisation) is split and parameterised again.
   double max_chart_stretch = 1.10;
-  // Charts whose interior total absolute Gaussian curvature (radians) exceeds this are split
-  // without trying to flatten them (a spherical cap of half-angle 75 degrees holds 4.6; its
-  // conformal map already stretches more than max_chart_stretch allows).
-  double max_chart_curvature = 8.0;
+  // Charts whose net interior Gaussian curvature (radians) exceeds this are split without
+  // trying to flatten them (a spherical cap of half-angle 80 degrees holds 5.2; its conformal
+  // map already stretches about as much as max_chart_stretch allows).
+  double max_chart_curvature = 5.2;
+  // Charts of fewer faces left by region growing join their neighbour (see unwrap.cpp).
+  int min_chart_faces = 8;
   int threads = 0;  // 0 = std::thread::hardware_concurrency()
 };
 
@@ -42,5 +44,10 @@ struct UnwrapStats {
 // faces are never reordered). Deterministic: the same mesh and options give the same atlas,
 // whatever the thread count. Throws Error on invalid options or indices out of range.
 UnwrapStats unwrap(Mesh& mesh, const UnwrapOptions& options = {});
+
+// The mesh's own UVs are kept when it has them (METHOD.md section 2) unless `reunwrap`;
+// otherwise unwrap(). Returns the statistics of the atlas the mesh ends up with (`seconds` is
+// the time spent, 0 + measuring when the UVs were kept) and sets *kept accordingly.
+UnwrapStats ensure_uvs(Mesh& mesh, const UnwrapOptions& options = {}, bool reunwrap = false, bool* kept = nullptr);
 
 }  // namespace texture

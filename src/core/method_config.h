@@ -35,7 +35,8 @@ struct CameraConfig {
       {135, 60, 1.5f}, {225, 60, 1.5f}, {180, 60, 1.5f}, {180, 30, 1.5f}, {180, 150, 1.5f}};
   // Direction words: front |azimuth| < front_half_deg, overhead polar <= overhead_deg, bottom
   // polar >= 180 - overhead_deg. "fixed" = symmetric back [180-front_half, 180+front_half);
-  // "reference" = the reference code's asymmetric sectors (back [180, 180+front_half)).
+  // "reference" = get_view_direction as the reference code runs it (its front test is never
+  // true, so azimuths outside [0, 360) fall through to "front"; see docs/RENDERING.md).
   float front_half_deg = 35.f;
   float overhead_deg = 40.f;
   std::string direction_rule = "fixed";

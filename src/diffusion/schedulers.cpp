@@ -339,8 +339,7 @@ SchedulerConfig SchedulerConfig::from_json(const json& j, const std::string& pat
     fail_file(path, "scheduler class '" + c.class_name +
                         "' is not supported (DDIMScheduler, PNDMScheduler, DPMSolverMultistepScheduler)");
   // The class defaults (diffusers 0.25) for keys the file leaves out.
-  if (c.class_name == "DDIMScheduler") c.set_alpha_to_one = true;
-  if (c.class_name == "DPMSolverMultistepScheduler") c.set_alpha_to_one = false;
+  c.set_alpha_to_one = c.class_name == "DDIMScheduler";  // PNDM defaults to false; DPM has no such option
   read_opt(j, "num_train_timesteps", c.num_train_timesteps, path);
   read_opt(j, "beta_start", c.beta_start, path);
   read_opt(j, "beta_end", c.beta_end, path);

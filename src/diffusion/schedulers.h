@@ -22,7 +22,7 @@ struct SchedulerConfig {
   double beta_end = 0.02;
   std::string beta_schedule = "linear";  // linear | scaled_linear
   std::int64_t steps_offset = 0;
-  bool set_alpha_to_one = true;
+  bool set_alpha_to_one = false;  // from_json: the class default (DDIM true, PNDM false)
   bool skip_prk_steps = false;
   std::string prediction_type = "epsilon";  // epsilon | v_prediction (DDIM, PNDM)
   std::string timestep_spacing;  // leading | linspace | trailing; "" = the class default

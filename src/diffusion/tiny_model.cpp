@@ -174,9 +174,10 @@ TinyVocabulary tiny_vocabulary() {
   for (const auto& s : symbols) v.tokens.push_back(utf8(s.second) + "</w>");
   // A few merges, each joining symbols that exist when it is applied (rank order), enough to
   // exercise multi-symbol BPE on prompts like "a photo of the cat".
-  v.merges = {{"t", "h"},   {"th", "e</w>"}, {"i", "n"},     {"in", "g</w>"}, {"a", "n"},  {"an", "d</w>"},
-              {"o", "f</w>"}, {"e", "r</w>"}, {"o", "n</w>"}, {"a", "t</w>"},  {"p", "h"},  {"ph", "o"},
-              {"pho", "t"}, {"phot", "o</w>"}, {"c", "a"},     {"ca", "t</w>"}};
+  // ("c a" ranks before "a t</w>" so that "cat" becomes one token.)
+  v.merges = {{"t", "h"},    {"th", "e</w>"}, {"i", "n"},   {"in", "g</w>"}, {"a", "n"},      {"an", "d</w>"},
+              {"o", "f</w>"}, {"e", "r</w>"},  {"o", "n</w>"}, {"c", "a"},     {"ca", "t</w>"}, {"a", "t</w>"},
+              {"p", "h"},    {"ph", "o"},     {"pho", "t"}, {"phot", "o</w>"}};
   for (const auto& m : v.merges) v.tokens.push_back(m.first + m.second);
   v.tokens.push_back("<|startoftext|>");
   v.tokens.push_back("<|endoftext|>");

@@ -199,6 +199,25 @@ struct SceneFlattener {
   }
 };
 
+// Assimp's OFF reader does not skip comments ('#' to the end of a line, common in CGAL's
+// files); it reads this cleaned copy from memory instead (an OFF never references other files).
+std::string off_without_comments(const std::vector<std::uint8_t>& bytes) {
+  std::string out;
+  out.reserve(bytes.size());
+  bool in_comment = false;
+  for (const std::uint8_t b : bytes) {
+    const char c = static_cast<char>(b);
+    if (c == '\n') {
+      in_comment = false;
+      if (!out.empty() && out.back() != '\n') out.push_back('\n');  // drops blank lines too
+      continue;
+    }
+    if (c == '#') in_comment = true;
+    if (!in_comment && c != '\r') out.push_back(c);
+  }
+  return out;
+}
+
 }  // namespace
 
 const char* supported_mesh_extensions() { return ".obj .ply .off .stl .gltf .glb"; }
@@ -210,12 +229,19 @@ Mesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   static const char* const known[] = {".obj", ".ply", ".off", ".stl", ".gltf", ".glb"};
   if (std::find(std::begin(known), std::end(known), ext) == std::end(known))
     fail_file(path, "unsupported mesh format '" + ext + "' (supported: " + supported_mesh_extensions() + ")");
-  prevalidate_mesh_file(path, ext, read_file_bytes(path));
+  const std::vector<std::uint8_t> bytes = read_file_bytes(path);
+  prevalidate_mesh_file(path, ext, bytes);
 
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const unsigned flags = aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
-  const aiScene* scene = importer.ReadFile(path, flags);
+  const aiScene* scene = nullptr;
+  if (ext == ".off") {
+    const std::string clean = off_without_comments(bytes);
+    scene = importer.ReadFileFromMemory(clean.data(), clean.size(), flags, "off");
+  } else {
+    scene = importer.ReadFile(path, flags);
+  }
   if (!scene) {
     std::string why = importer.GetErrorString();
     std::replace(why.begin(), why.end(), '\n', ' ');  // one line on stderr

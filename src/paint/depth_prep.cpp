@@ -18,7 +18,9 @@ Image prepare_depth(const Image& depth_crop, int latent_size) {
     hi = std::max(hi, v);
   }
   const float range = hi - lo;
-  if (!(range > 0.f)) fail("depth preparation: the depth crop is constant (nothing to condition on)");
+  // A constant crop (up to the rounding of the bicubic weights) has no shape to condition on;
+  // the reference would divide by (nearly) zero and feed NaN or noise to the UNet.
+  if (!(range > 1e-6f)) fail("depth preparation: the depth crop is constant (nothing to condition on)");
   // 2.0 * (d - min) / (max - min) - 1.0, evaluated in that order in float32.
   for (float& v : d.data) v = 2.f * (v - lo) / range - 1.f;
   return d;

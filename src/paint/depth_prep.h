@@ -8,8 +8,8 @@
 
 namespace texture {
 
-// `depth_crop`: one channel. Error when the resized depth is constant (the reference would
-// divide by zero and feed NaN to the UNet).
+// `depth_crop`: one channel. Error when the resized depth is constant (range <= 1e-6; the
+// reference would divide by zero and feed NaN to the UNet).
 Image prepare_depth(const Image& depth_crop, int latent_size);
 
 }  // namespace texture

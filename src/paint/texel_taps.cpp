@@ -9,10 +9,12 @@ namespace texture {
 namespace {
 
 // grid_sample's border-mode location: unnormalise ((g + 1) * size / 2 - 0.5), clip to
-// [0, size - 1]. NaN is sent to 0 (torch would propagate it; a render never feeds NaN, and
-// an index must never be computed from one).
+// [0, size - 1]. torch 1.13's CPU kernel (the AVX2 build the reference and this project run)
+// evaluates the multiply-add fused, and so does this: the renders are then bit-identical to
+// the reference's, which the Adam path needs (exact-zero residuals, see projection_adam.h).
+// NaN is sent to 0 (torch would propagate it; an index must never be computed from one).
 float grid_location(float g, int size) {
-  const float x = (g + 1.f) * (static_cast<float>(size) / 2.f) - 0.5f;
+  const float x = std::fma(g + 1.f, static_cast<float>(size) / 2.f, -0.5f);
   if (!(x > 0.f)) return 0.f;
   return std::min(static_cast<float>(size - 1), x);
 }
@@ -49,7 +51,7 @@ void sample_taps(const Image& texture, const TexelTaps& taps, float* out) {
     float acc = 0.f;
     for (int k = 0; k < 4; ++k) {
       const float val = taps.index[k] >= 0 ? texture.data[static_cast<std::size_t>(taps.index[k]) * c + ch] : 0.f;
-      acc = (k == 0) ? val * taps.weight[0] : acc + val * taps.weight[k];
+      acc = (k == 0) ? val * taps.weight[0] : std::fma(val, taps.weight[k], acc);  // fused, as torch
     }
     out[ch] = acc;
   }

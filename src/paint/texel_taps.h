@@ -23,7 +23,8 @@ struct TexelTaps {
 
 TexelTaps texel_taps(float u, float v, int tex_width, int tex_height);
 
-// (((nw * w_nw) + ne * w_ne) + sw * w_sw) + se * w_se for every channel (out: texture.channels).
+// fma(se, w_se, fma(sw, w_sw, fma(ne, w_ne, nw * w_nw))) for every channel (out: texture.channels),
+// bit-identical to torch's CPU grid_sample (AVX2 kernel).
 void sample_taps(const Image& texture, const TexelTaps& taps, float* out);
 
 // TexturedMeshModel.render on a fixed frame: the texture sampled at each object pixel and

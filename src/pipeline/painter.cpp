@@ -151,8 +151,8 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
   }
   result.render = rgb;
   result.depth = inputs.depth;
-  if (options_.trimap_mode != TrimapMode::generation && trimap.update_ratio < config_.trimap.min_update_ratio) {
-    result.skipped = true;  // editing: nothing worth repainting from here (reference)
+  if (options_.trimap_mode == TrimapMode::scribble_edit && trimap.update_ratio < config_.trimap.min_update_ratio) {
+    result.skipped = true;  // scribble editing: too little to repaint from here (reference)
     result.trimap = std::move(trimap);
     ++state.next_view;
     return result;

@@ -56,7 +56,7 @@ struct PaintState {
 // Everything one painted view produced, for debug images and tests.
 struct ViewResult {
   int view_index = 0;
-  bool skipped = false;  // editing: update area below trimap.min_update_ratio
+  bool skipped = false;  // scribble editing: update area below trimap.min_update_ratio
   std::string direction;
   Image render;        // the render the crop came from
   Image depth;         // normalised depth, 1 channel

@@ -79,20 +79,46 @@ int clip_polygon(const Eigen::Vector3f in[3], float gx, float gy, Eigen::Vector3
   return n;
 }
 
+// Per-call working memory (projected vertices, face set-up, screen triangles, band lists),
+// kept per calling thread so that successive views reuse it instead of faulting in ~20 MB of
+// fresh pages each time (on the VMs this project runs on, page faults dominate otherwise).
+struct Scratch {
+  std::vector<Eigen::Vector3f> camera_positions;
+  std::vector<FaceSetup> faces;
+  std::vector<std::vector<ScreenTriangle>> chunks;  // one per set-up task, in face order
+  std::vector<std::vector<const ScreenTriangle*>> band_triangles;
+  std::vector<float> band_near, band_far;
+};
+
+Scratch& thread_scratch() {
+  static thread_local Scratch scratch;
+  return scratch;
+}
+
 class Rasterizer {
  public:
   Rasterizer(const Mesh& mesh, const Camera& camera, const RasterOptions& options)
-      : mesh_(mesh), camera_(camera), options_(options), width_(camera.width), height_(camera.height) {}
+      : mesh_(mesh),
+        camera_(camera),
+        options_(options),
+        width_(camera.width),
+        height_(camera.height),
+        scratch_(thread_scratch()),
+        camera_positions_(scratch_.camera_positions),
+        faces_(scratch_.faces),
+        chunks_(scratch_.chunks),
+        band_triangles_(scratch_.band_triangles),
+        band_near_(scratch_.band_near),
+        band_far_(scratch_.band_far) {}
 
-  RasterFrame run() {
+  void run(RasterFrame& frame) {
     validate();
     setup_faces();
     bin_triangles();
-    RasterFrame frame = allocate_frame();
+    prepare_frame(frame);
     scan_convert(frame);
     resolve_attributes(frame);
     normalize_depth(frame);
-    return frame;
   }
 
  private:
@@ -133,17 +159,13 @@ class Rasterizer {
     const int nf = static_cast<int>(mesh_.faces.size());
     faces_.resize(nf);
     const int tasks = (nf + kFacesPerSetupTask - 1) / kFacesPerSetupTask;
-    std::vector<std::vector<ScreenTriangle>> chunks(tasks);
+    if (static_cast<int>(chunks_.size()) < tasks) chunks_.resize(tasks);
+    chunks_tasks_ = tasks;
     parallel_for(tasks, options_.threads, [&](int t) {
+      chunks_[t].clear();
       const int end = std::min(nf, (t + 1) * kFacesPerSetupTask);
-      for (int f = t * kFacesPerSetupTask; f < end; ++f) setup_face(f, chunks[t]);
+      for (int f = t * kFacesPerSetupTask; f < end; ++f) setup_face(f, chunks_[t]);
     });
-    // Chunks are contiguous face ranges: concatenating them in order keeps triangles sorted by
-    // face id, which makes depth ties resolve to the lowest face id whatever the threading.
-    std::size_t total = 0;
-    for (const auto& c : chunks) total += c.size();
-    triangles_.reserve(total);
-    for (auto& c : chunks) triangles_.insert(triangles_.end(), c.begin(), c.end());
   }
 
   void setup_face(int f, std::vector<ScreenTriangle>& out) {
@@ -219,34 +241,45 @@ class Rasterizer {
 
   void bin_triangles() {
     bands_ = (height_ + kBandRows - 1) / kBandRows;
-    band_triangles_.assign(bands_, {});
-    for (int i = 0; i < static_cast<int>(triangles_.size()); ++i) {
-      const ScreenTriangle& t = triangles_[i];
-      for (int b = t.min_y / kBandRows; b <= t.max_y / kBandRows; ++b) band_triangles_[b].push_back(i);
-    }
+    if (static_cast<int>(band_triangles_.size()) < bands_) band_triangles_.resize(bands_);
+    for (int b = 0; b < bands_; ++b) band_triangles_[b].clear();
+    // Chunks are contiguous face ranges taken in order, so every band lists its triangles
+    // sorted by face id: depth ties resolve to the lowest face id whatever the threading.
+    for (int c = 0; c < chunks_tasks_; ++c)
+      for (const ScreenTriangle& t : chunks_[c])
+        for (int b = t.min_y / kBandRows; b <= t.max_y / kBandRows; ++b) band_triangles_[b].push_back(&t);
   }
 
-  RasterFrame allocate_frame() const {
-    RasterFrame frame;
+  // Sizes the buffers without clearing them: pass 1 initialises the z-buffer band by band and
+  // pass 2 writes every field of every pixel. Reusing a frame of the same size therefore costs
+  // no allocation -- first-touch page faults of ~50 MB per 1200x1200 frame are otherwise the
+  // largest cost of a view on a virtual machine (see docs/RENDERING.md).
+  void prepare_frame(RasterFrame& frame) const {
     frame.width = width_;
     frame.height = height_;
     const std::size_t n = frame.pixels();
-    frame.face_id.assign(n, -1);
-    frame.barycentric.assign(3 * n, 0.f);
-    if (mesh_.has_uvs()) frame.uv.assign(2 * n, 0.f);
-    frame.depth.assign(n, 0.f);
-    frame.view_depth.assign(n, 0.f);
-    frame.normal_z.assign(n, 0.f);
-    frame.mask.assign(n, 0);
-    return frame;
+    frame.face_id.resize(n);
+    frame.barycentric.resize(3 * n);
+    if (mesh_.has_uvs())
+      frame.uv.resize(2 * n);
+    else
+      frame.uv.clear();
+    frame.depth.resize(n);
+    frame.view_depth.resize(n);
+    frame.normal_z.resize(n);
+    frame.mask.resize(n);
   }
 
-  // Pass 1: coverage and the z-buffer (1/depth, larger = nearer; ties keep the lower face id).
+  // Pass 1: coverage and the z-buffer, kept in frame.view_depth as 1/depth (larger = nearer;
+  // ties keep the lower face id) until pass 2 turns it into the depth.
   void scan_convert(RasterFrame& frame) {
-    inv_depth_.assign(frame.pixels(), 0.f);
     parallel_for(bands_, options_.threads, [&](int band) {
       const int y_begin = band * kBandRows, y_end = std::min(height_, y_begin + kBandRows) - 1;
-      for (int index : band_triangles_[band]) draw(triangles_[index], y_begin, y_end, frame);
+      const std::size_t first = static_cast<std::size_t>(y_begin) * width_;
+      const std::size_t last = static_cast<std::size_t>(y_end + 1) * width_;
+      std::fill(frame.face_id.begin() + first, frame.face_id.begin() + last, -1);
+      std::fill(frame.view_depth.begin() + first, frame.view_depth.begin() + last, 0.f);
+      for (const ScreenTriangle* t : band_triangles_[band]) draw(*t, y_begin, y_end, frame);
     });
   }
 
@@ -267,6 +300,9 @@ class Rasterizer {
                                                       (t.y[1] - t.y[0]) * (t.x[2] - t.x[0]));
     const int y0 = std::max(t.min_y, y_begin), y1 = std::min(t.max_y, y_end);
     const std::int64_t step = std::int64_t(1) << kSubpixelBits;
+    // 1/depth is affine in screen space: its step per pixel along x.
+    const double dz = static_cast<double>(step) * inv_area *
+                      (ax[0] * double(t.inv_depth[0]) + ax[1] * double(t.inv_depth[1]) + ax[2] * double(t.inv_depth[2]));
     for (int y = y0; y <= y1; ++y) {
       const std::int64_t py = (std::int64_t(y) << kSubpixelBits) + kHalfPixel;
       const std::int64_t px0 = (std::int64_t(t.min_x) << kSubpixelBits) + kHalfPixel;
@@ -276,14 +312,15 @@ class Rasterizer {
         w[i] = ax[i] * (px0 - t.x[a]) + ay[i] * (py - t.y[a]);
       }
       const std::size_t row = static_cast<std::size_t>(y) * width_;
-      for (int x = t.min_x; x <= t.max_x; ++x) {
+      double z = (static_cast<double>(w[0]) * t.inv_depth[0] + static_cast<double>(w[1]) * t.inv_depth[1] +
+                  static_cast<double>(w[2]) * t.inv_depth[2]) * inv_area;
+      for (int x = t.min_x; x <= t.max_x; ++x, z += dz) {
         if (((w[0] + bias[0]) | (w[1] + bias[1]) | (w[2] + bias[2])) >= 0) {
-          const float inv_depth = static_cast<float>(
-              (static_cast<double>(w[0]) * t.inv_depth[0] + static_cast<double>(w[1]) * t.inv_depth[1] +
-               static_cast<double>(w[2]) * t.inv_depth[2]) * inv_area);
+          const float inv_depth = static_cast<float>(z);
           const std::size_t i = row + x;
-          if (inv_depth > inv_depth_[i] || (inv_depth == inv_depth_[i] && frame.face_id[i] > t.face)) {
-            inv_depth_[i] = inv_depth;
+          float& best = frame.view_depth[i];
+          if (inv_depth > best || (inv_depth == best && frame.face_id[i] > t.face)) {
+            best = inv_depth;
             frame.face_id[i] = t.face;
           }
         }
@@ -294,23 +331,39 @@ class Rasterizer {
 
   // Pass 2: per covered pixel, the point of the winning face on the pixel's ray, its
   // barycentrics in 3-D (perspective-correct by construction), UV, depth and normal.
-  void resolve_attributes(RasterFrame& frame) const {
+  void resolve_attributes(RasterFrame& frame) {
     const bool uvs = mesh_.has_uvs();
+    band_near_.assign(bands_, std::numeric_limits<float>::infinity());
+    band_far_.assign(bands_, 0.f);
     parallel_for(bands_, options_.threads, [&](int band) {
       const int y_begin = band * kBandRows, y_end = std::min(height_, y_begin + kBandRows);
+      float near = std::numeric_limits<float>::infinity(), far = 0.f;
       for (int y = y_begin; y < y_end; ++y) {
         const float yn = 1.f - 2.f * (y + 0.5f) / height_;
         for (int x = 0; x < width_; ++x) {
           const std::size_t i = static_cast<std::size_t>(y) * width_ + x;
           const int f = frame.face_id[i];
-          if (f < 0 || !(inv_depth_[i] > 0.f)) {
+          const float inv_depth = frame.view_depth[i];
+          if (f < 0 || !(inv_depth > 0.f)) {
             frame.face_id[i] = -1;
+            frame.barycentric[3 * i] = frame.barycentric[3 * i + 1] = frame.barycentric[3 * i + 2] = 0.f;
+            if (uvs) frame.uv[2 * i] = frame.uv[2 * i + 1] = 0.f;
+            frame.depth[i] = frame.view_depth[i] = frame.normal_z[i] = 0.f;
+            frame.mask[i] = 0;
             continue;
           }
           const FaceSetup& s = faces_[f];
-          const float depth = 1.f / inv_depth_[i];
           const float xn = 2.f * (x + 0.5f) / width_ - 1.f;
-          const Eigen::Vector3f p(xn * tx_ * depth, yn * ty_ * depth, -depth);
+          // Depth from the exact ray / face-plane intersection: the z-buffer's 1/z comes from
+          // vertices snapped to 1/256 pixel, which is only good for ordering. Faces seen almost
+          // edge-on keep the z-buffer value.
+          const Eigen::Vector3f ray(xn * tx_, yn * ty_, -1.f);
+          const float denom = s.normal.dot(ray);
+          float depth = s.normal.dot(s.v0) / denom;
+          const float zbuffer_depth = 1.f / inv_depth;
+          if (!(std::isfinite(depth) && depth > 0.f && std::abs(depth - zbuffer_depth) < 0.01f * zbuffer_depth))
+            depth = zbuffer_depth;
+          const Eigen::Vector3f p = ray * depth;
           const Eigen::Vector3f d = p - s.v0;
           float b1 = s.normal.dot(d.cross(s.e2)) * s.inv_nn;
           float b2 = s.normal.dot(s.e1.cross(d)) * s.inv_nn;
@@ -339,25 +392,28 @@ class Rasterizer {
           frame.view_depth[i] = depth;
           frame.normal_z[i] = s.normal_z;
           frame.mask[i] = 1;
+          near = std::min(near, depth);
+          far = std::max(far, depth);
         }
       }
+      band_near_[band] = near;
+      band_far_[band] = far;
     });
   }
 
   // Renderer.normalize_depth on kaolin's depth (camera z, negative): the object's depth range
   // mapped linearly to [0.5, 1] with 1 = nearest; background stays 0. A range of zero (one
   // flat face parallel to the image) would divide by zero in the reference; here it is 1.
-  static void normalize_depth(RasterFrame& frame) {
+  void normalize_depth(RasterFrame& frame) const {
     float near = std::numeric_limits<float>::infinity(), far = 0.f;
-    for (std::size_t i = 0; i < frame.pixels(); ++i)
-      if (frame.mask[i]) {
-        near = std::min(near, frame.view_depth[i]);
-        far = std::max(far, frame.view_depth[i]);
-      }
+    for (int b = 0; b < bands_; ++b) near = std::min(near, band_near_[b]), far = std::max(far, band_far_[b]);
     const float range = far - near;
-    for (std::size_t i = 0; i < frame.pixels(); ++i)
-      if (frame.mask[i])
-        frame.depth[i] = range > 0.f ? 0.5f + 0.5f * (far - frame.view_depth[i]) / range : 1.f;
+    parallel_for(bands_, options_.threads, [&](int band) {
+      const std::size_t first = static_cast<std::size_t>(band) * kBandRows * width_;
+      const std::size_t last = std::min(frame.pixels(), first + static_cast<std::size_t>(kBandRows) * width_);
+      for (std::size_t i = first; i < last; ++i)
+        if (frame.mask[i]) frame.depth[i] = range > 0.f ? 0.5f + 0.5f * (far - frame.view_depth[i]) / range : 1.f;
+    });
   }
 
   const Mesh& mesh_;
@@ -365,12 +421,15 @@ class Rasterizer {
   RasterOptions options_;
   int width_, height_;
   float tx_ = 1.f, ty_ = 1.f;
-  std::vector<Eigen::Vector3f> camera_positions_;
-  std::vector<FaceSetup> faces_;
-  std::vector<ScreenTriangle> triangles_;
+  Scratch& scratch_;
+  std::vector<Eigen::Vector3f>& camera_positions_;
+  std::vector<FaceSetup>& faces_;
+  std::vector<std::vector<ScreenTriangle>>& chunks_;
+  int chunks_tasks_ = 0;
   int bands_ = 0;
-  std::vector<std::vector<int>> band_triangles_;
-  std::vector<float> inv_depth_;
+  std::vector<std::vector<const ScreenTriangle*>>& band_triangles_;
+  std::vector<float>& band_near_;
+  std::vector<float>& band_far_;
 };
 
 }  // namespace
@@ -378,7 +437,13 @@ class Rasterizer {
 RasterFrame rasterize(const Mesh& mesh, const Camera& camera) { return rasterize(mesh, camera, RasterOptions{}); }
 
 RasterFrame rasterize(const Mesh& mesh, const Camera& camera, const RasterOptions& options) {
-  return Rasterizer(mesh, camera, options).run();
+  RasterFrame frame;
+  rasterize_into(mesh, camera, frame, options);
+  return frame;
+}
+
+void rasterize_into(const Mesh& mesh, const Camera& camera, RasterFrame& frame, const RasterOptions& options) {
+  Rasterizer(mesh, camera, options).run(frame);
 }
 
 std::size_t object_pixel_count(const RasterFrame& frame) {

@@ -28,6 +28,10 @@ struct RasterOptions {
 // require_object_in_frame.
 RasterFrame rasterize(const Mesh& mesh, const Camera& camera);
 RasterFrame rasterize(const Mesh& mesh, const Camera& camera, const RasterOptions& options);
+// The same into an existing frame, reusing its buffers when the size matches: a painting loop
+// that keeps one frame across views saves the allocation and first touch of ~50 MB per view.
+// On an Error the frame's contents are unspecified.
+void rasterize_into(const Mesh& mesh, const Camera& camera, RasterFrame& frame, const RasterOptions& options = {});
 
 // Number of object pixels.
 std::size_t object_pixel_count(const RasterFrame& frame);

@@ -19,8 +19,13 @@ namespace fs = std::filesystem;
 using Ids = std::vector<std::int64_t>;
 
 fs::path sched_dir() { return test::reference_dir() / "schedulers"; }
-// The SD2 scheduler config as the pipelines ship it (a PNDM config without timestep_spacing).
-SchedulerConfig sd2_config() { return SchedulerConfig::load((test::reference_dir() / "pipeline_depth2img/scheduler").string()); }
+// The SD2 repositories' scheduler_config.json has no timestep_spacing key (each class then
+// uses its own default); the fixture folders hold configs with every default filled in.
+SchedulerConfig sd2_config() {
+  auto c = SchedulerConfig::load((test::reference_dir() / "schedulers/pndm").string());
+  c.timestep_spacing.clear();
+  return c;
+}
 
 TEST(Schedulers, AlphasCumprodMatchBitForBit) {
   CaseFile c((sched_dir() / "alphas_cumprod.safetensors").string());

@@ -77,8 +77,8 @@ TEST(CotanLaplacian, RobustToIrregularDegenerateAndNonManifoldInput) {
   // A face that repeats an index, and an unreferenced vertex.
   m.faces.emplace_back(1, 1, 2);
   m.positions.emplace_back(50.f, 50.f, 50.f);
-  // A second component (large enough that the eigen solve takes the Lanczos path).
-  test::append_mesh(m, icosphere(3, 2.f, Eigen::Vector3f(20.f, 0.f, 0.f)));
+  // A second component.
+  test::append_mesh(m, icosphere(2, 2.f, Eigen::Vector3f(20.f, 0.f, 0.f)));
 
   const CotanLaplacian lap = build_cotan_laplacian(m);
   EXPECT_GT(lap.mollify_delta, 0.0);
@@ -91,20 +91,26 @@ TEST(CotanLaplacian, RobustToIrregularDegenerateAndNonManifoldInput) {
 
   // The eigen solve copes: Lanczos agrees with the dense solver, the spectrum starts at 0,
   // eigenvectors are finite, M-orthonormal and zero on the unreferenced vertex.
-  const LaplaceSpectrum s = smallest_eigenpairs(lap, 8);
+  EigenSolveOptions lanczos_options;
+  lanczos_options.dense_max_vertices = 0;  // Lanczos even on this small mesh
+  const LaplaceSpectrum s = smallest_eigenpairs(lap, 8, lanczos_options);
   EigenSolveOptions dense_options;
   dense_options.dense_max_vertices = 100000;
   const LaplaceSpectrum d = smallest_eigenpairs(lap, 8, dense_options);
   ASSERT_FALSE(s.used_dense_solver);
   ASSERT_EQ(s.eigenvalues.size(), 8);
   ASSERT_TRUE(d.used_dense_solver);
-  for (int i = 0; i < 8; ++i) EXPECT_NEAR(s.eigenvalues[i], d.eigenvalues[i], 1e-8 * (1.0 + d.eigenvalues[i])) << i;
   EXPECT_NEAR(s.eigenvalues[0], 0.0, 1e-8);
   EXPECT_NEAR(s.eigenvalues[1], 0.0, 1e-8);  // two components
   // The collinear / coincident-vertex triangles join the grid only through near-zero
-  // cotangent weights, so they add a near-zero eigenvalue; everything else is well away.
+  // cotangent weights, so they add a near-zero eigenvalue, itself ill-conditioned (its mode
+  // lives on vertices of mass ~1e-6 coupled by weights ~1e6): both solvers only agree that it
+  // is tiny. Everything else is well conditioned and agrees closely.
   EXPECT_LT(s.eigenvalues[2], 1e-3);
+  EXPECT_LT(d.eigenvalues[2], 1e-3);
   EXPECT_GT(s.eigenvalues[3], 0.1);
+  for (int i = 0; i < 8; ++i)
+    if (i != 2) EXPECT_NEAR(s.eigenvalues[i], d.eigenvalues[i], 1e-8 * (1.0 + d.eigenvalues[i])) << i;
   EXPECT_TRUE(s.eigenvectors.allFinite());
   EXPECT_EQ(s.eigenvectors.row(n + 5).norm(), 0.0);
   const Eigen::MatrixXd gram = s.eigenvectors.transpose() * lap.mass.asDiagonal() * s.eigenvectors;
@@ -165,12 +171,14 @@ TEST(LaplaceSpectrum, SphereShowsSphericalHarmonicMultiplicities) {
 }
 
 TEST(LaplaceSpectrum, LanczosAgreesWithTheDenseSolverAndIsDeterministic) {
-  Mesh m = icosphere(3);  // 642 vertices: above the dense threshold
+  Mesh m = icosphere(2);  // 162 vertices
   test::TestRandom rng(5);
   for (auto& p : m.positions) p *= static_cast<float>(rng.uniform(0.9, 1.1));  // break the symmetry
   const CotanLaplacian lap = build_cotan_laplacian(m);
-  const LaplaceSpectrum a = smallest_eigenpairs(lap, 21);
-  const LaplaceSpectrum b = smallest_eigenpairs(lap, 21);
+  EigenSolveOptions lanczos_options;
+  lanczos_options.dense_max_vertices = 0;
+  const LaplaceSpectrum a = smallest_eigenpairs(lap, 21, lanczos_options);
+  const LaplaceSpectrum b = smallest_eigenpairs(lap, 21, lanczos_options);
   EigenSolveOptions dense_options;
   dense_options.dense_max_vertices = 100000;
   const LaplaceSpectrum d = smallest_eigenpairs(lap, 21, dense_options);

@@ -55,10 +55,12 @@ TEST(TrimapSynthetic, NeverSeenRegionIsAllGenerate) {
   EXPECT_EQ(count_on_object(t.generate, in.mask), object);
   EXPECT_EQ(count_on_object(t.update, in.mask), object);
   EXPECT_EQ(t.refine.count(), 0u);
-  // The 19x19 dilation reaches 9 pixels past the silhouette, and stays in the update mask
-  // even outside the object (a reference quirk).
-  EXPECT_EQ(t.update.at(31, 31 - 22 - 9), 1);
-  EXPECT_EQ(t.update.at(31, 31 - 22 - 11), 0);
+  // The 19x19 dilation reaches 9 pixels past the silhouette (the disc's top row is 10), and
+  // stays in the update mask even outside the object (a reference quirk).
+  ASSERT_EQ(in.mask.at(31, 10), 1);
+  ASSERT_EQ(in.mask.at(31, 9), 0);
+  EXPECT_EQ(t.update.at(31, 1), 1);
+  EXPECT_EQ(t.update.at(31, 0), 0);
 }
 
 TEST(TrimapSynthetic, SeenHeadOnThenObliquelyIsKeep) {

@@ -35,7 +35,9 @@ TEST(CameraCheck, CowMaskMatchesTheIndependentCheckerAtThreeViews) {
     for (std::size_t i = 0; i < frame.pixels(); ++i) mask.data[i] = frame.mask[i] ? 1.f : 0.f;
     const fs::path png = dir / ("mask_" + std::to_string(static_cast<int>(view.azimuth_deg)) + ".png");
     save_png(png.string(), mask);
-    const std::string cmd = "python3 " + test::shell_quote(checker.string()) + " " + test::shell_quote(cow.string()) +
+    // The checker's own interpreter (its shebang): a python3 earlier on PATH may lack numpy.
+    const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+    const std::string cmd = python + " " + test::shell_quote(checker.string()) + " " + test::shell_quote(cow.string()) +
                             " " + test::shell_quote(png.string()) + " " + std::to_string(view.azimuth_deg) + " " +
                             std::to_string(view.polar_deg) + " " + std::to_string(view.radius) + " > " +
                             test::shell_quote((dir / "check.txt").string()) + " 2>&1";

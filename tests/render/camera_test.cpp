@@ -61,7 +61,10 @@ TEST(Camera, ViewMatrixMapsEyeToOriginAndTargetDownMinusZ) {
 }
 
 TEST(Camera, ProjectionPutsTargetAtCentreAndWorldUpAtTheTop) {
-  const Camera cam = orbit_camera({0, 90, 2.f}, CameraConfig(), 200);
+  Camera cam;  // level with the target, 2 units in front of it on +Z
+  cam.eye = Eigen::Vector3f(0.f, 0.25f, 2.f);
+  cam.target = Eigen::Vector3f(0.f, 0.25f, 0.f);
+  cam.width = cam.height = 200;
   const Eigen::Vector3f c = cam.project(cam.target);
   EXPECT_NEAR(c.x(), 100.f, 1e-4f);
   EXPECT_NEAR(c.y(), 100.f, 1e-4f);

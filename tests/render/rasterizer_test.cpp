@@ -221,7 +221,7 @@ TEST(Rasterizer, JitteredObliquePlaneHasNoCracksOrOverlaps) {
 TEST(Rasterizer, NearerSurfaceWinsWhateverTheFaceOrder) {
   const Camera cam = look({0.f, 0.f, 2.f}, Eigen::Vector3f::Zero(), 64, 64);
   Mesh near_first = make_grid({-0.3f, -0.3f, 0.f}, {0.5f, 0.f, 0.f}, {0.f, 0.5f, 0.f}, 1, 1);
-  const Mesh far_quad = make_grid({-0.2f, -0.2f, -0.5f}, {0.5f, 0.f, 0.f}, {0.f, 0.5f, 0.f}, 1, 1);
+  const Mesh far_quad = make_grid({-0.1f, -0.1f, -0.5f}, {0.7f, 0.f, 0.f}, {0.f, 0.7f, 0.f}, 1, 1);
   Mesh a = near_first;  // faces 0, 1 near; 2, 3 far
   for (const auto& f : far_quad.faces) a.faces.push_back(f + Eigen::Vector3i::Constant(4));
   a.positions.insert(a.positions.end(), far_quad.positions.begin(), far_quad.positions.end());
@@ -238,7 +238,7 @@ TEST(Rasterizer, NearerSurfaceWinsWhateverTheFaceOrder) {
       const Eigen::Vector3f at_near = cam.eye + d * (2.f / -d.z());
       const Eigen::Vector3f at_far = cam.eye + d * (2.5f / -d.z());
       const bool in_near = at_near.x() > -0.29f && at_near.x() < 0.19f && at_near.y() > -0.29f && at_near.y() < 0.19f;
-      const bool in_far = at_far.x() > -0.19f && at_far.x() < 0.29f && at_far.y() > -0.19f && at_far.y() < 0.29f;
+      const bool in_far = at_far.x() > -0.09f && at_far.x() < 0.59f && at_far.y() > -0.09f && at_far.y() < 0.59f;
       if (in_near) {
         ++overlap;
         EXPECT_LT(fa.face_id[i], 2) << x << "," << y;
@@ -361,6 +361,26 @@ TEST(Rasterizer, ThreadCountDoesNotChangeTheResult) {
   EXPECT_EQ(one.normal_z, many.normal_z);
   EXPECT_EQ(one.mask, many.mask);
   EXPECT_GT(object_pixel_count(one), 1000u);
+}
+
+TEST(Rasterizer, ReusedFrameGivesTheSameResultAsAFreshOne) {
+  const Mesh sphere = make_sphere(Eigen::Vector3f(0.f, 0.25f, 0.f), 0.45f, 48, 24);
+  const Mesh box = make_box(Eigen::Vector3f::Constant(-0.2f), Eigen::Vector3f::Constant(0.5f));  // no UVs
+  const Camera a = orbit_camera({45, 60, 1.5f}, CameraConfig(), 120);
+  const Camera b = orbit_camera({200, 100, 1.2f}, CameraConfig(), 120);
+  RasterFrame reused = rasterize(box, b);  // a different picture in the same buffers
+  rasterize_into(sphere, a, reused);
+  const RasterFrame fresh = rasterize(sphere, a);
+  EXPECT_EQ(reused.face_id, fresh.face_id);
+  EXPECT_EQ(reused.barycentric, fresh.barycentric);
+  EXPECT_EQ(reused.uv, fresh.uv);
+  EXPECT_EQ(reused.depth, fresh.depth);
+  EXPECT_EQ(reused.view_depth, fresh.view_depth);
+  EXPECT_EQ(reused.normal_z, fresh.normal_z);
+  EXPECT_EQ(reused.mask, fresh.mask);
+  rasterize_into(box, b, reused);  // and back to a mesh without UVs
+  EXPECT_TRUE(reused.uv.empty());
+  EXPECT_EQ(reused.face_id, rasterize(box, b).face_id);
 }
 
 TEST(Rasterizer, OutOfFrameMeshGivesEmptyFrameAndACallerError) {

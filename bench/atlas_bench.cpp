@@ -1,0 +1,67 @@
+// UV unwrap speed and quality on Debian's libcgal-demo meshes (issue 4). One benchmark per
+// mesh; counters report the atlas metrics (as uvcheck.py defines them) next to the time.
+//   build-*/atlas_bench [--benchmark_filter=armadillo]
+// The meshes come from $TEXTURE_CGAL_MESHES, else they are extracted from the libcgal-demo
+// tarball into /tmp/texture-cgal once.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "atlas/unwrap.h"
+#include "io/mesh_io.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path meshes_dir() {
+  if (const char* env = std::getenv("TEXTURE_CGAL_MESHES")) return env;
+  const fs::path dir = "/tmp/texture-cgal/data/meshes";
+  if (!fs::exists(dir / "cow.off")) {
+    fs::create_directories("/tmp/texture-cgal");
+    const int rc = std::system(
+        "tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C /tmp/texture-cgal data/meshes 2>/dev/null");
+    (void)rc;
+  }
+  return dir;
+}
+
+void BM_Unwrap(benchmark::State& state, const std::string& name) {
+  const fs::path path = meshes_dir() / (name + ".off");
+  if (!fs::exists(path)) {
+    state.SkipWithError(("missing " + path.string()).c_str());
+    return;
+  }
+  const texture::Mesh mesh = texture::load_mesh(path.string());
+  texture::UnwrapStats stats;
+  for (auto _ : state) {
+    texture::Mesh m = mesh;
+    stats = texture::unwrap(m);
+    benchmark::DoNotOptimize(m.uvs.data());
+  }
+  state.counters["faces"] = stats.faces;
+  state.counters["charts"] = stats.charts;
+  state.counters["utilization"] = stats.utilization;
+  state.counters["stretch_l2"] = stats.stretch_l2;
+  state.counters["stretch_p99"] = stats.stretch_max;
+  state.counters["overlap"] = stats.overlap;
+}
+
+const char* kMeshes[] = {"elephant", "cow", "nefertiti", "knot1", "homer", "lion", "camel",
+                         "ChineseDragon-10kv", "bear", "mannequin-devil", "man", "armadillo", "bunny00"};
+
+const bool registered = [] {
+  for (const char* name : kMeshes)
+    benchmark::RegisterBenchmark(("unwrap/" + std::string(name)).c_str(), BM_Unwrap, std::string(name))
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1)
+        ->Repetitions(3)
+        ->ReportAggregatesOnly(false);
+  return true;
+}();
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,195 @@
+#include "pipeline/diffusion_generator.h"
+
+#include <torch/torch.h>
+
+#include <chrono>
+#include <filesystem>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/file_util.h"
+#include "diffusion/clip_text.h"
+#include "diffusion/model_folder.h"
+#include "diffusion/runtime.h"
+#include "diffusion/schedulers.h"
+#include "diffusion/texture_sampler.h"
+#include "diffusion/tokenizer.h"
+#include "diffusion/unet.h"
+#include "diffusion/vae.h"
+#include "diffusion/weights.h"
+
+namespace fs = std::filesystem;
+
+namespace texture {
+namespace {
+
+using namespace texture::diffusion;
+
+// SD2's tokenizer pads with "!" (id 0), SD 1.x with <|endoftext|>; the folder says which.
+TokenizerMode tokenizer_mode_of(const std::string& tokenizer_dir) {
+  const fs::path map = fs::path(tokenizer_dir) / "special_tokens_map.json";
+  if (!fs::exists(map)) return TokenizerMode::HfSd2;
+  try {
+    const auto j = nlohmann::json::parse(read_file_text(map));
+    const auto pad = j.value("pad_token", nlohmann::json());
+    const std::string text = pad.is_object() ? pad.value("content", "") : (pad.is_string() ? pad.get<std::string>() : "");
+    return text == "<|endoftext|>" ? TokenizerMode::HfSd1 : TokenizerMode::HfSd2;
+  } catch (const nlohmann::json::exception& e) {
+    fail_file(map.string(), std::string("not valid JSON: ") + e.what());
+  }
+}
+
+std::string scheduler_class(const std::string& name) {
+  if (name == "pndm") return "PNDMScheduler";
+  if (name == "ddim") return "DDIMScheduler";
+  if (name == "dpmsolver++" || name == "dpm") return "DPMSolverMultistepScheduler";
+  fail("unknown scheduler '" + name + "' (pndm | ddim | dpmsolver++)");
+}
+
+// "{prompt}, {direction} view", or the prompt with "{}" replaced (the reference's format).
+std::string view_prompt(const std::string& prompt, const std::string& direction) {
+  const auto brace = prompt.find("{}");
+  if (brace != std::string::npos) return prompt.substr(0, brace) + direction + prompt.substr(brace + 2);
+  return prompt + ", " + direction + " view";
+}
+
+at::Tensor image_tensor(const Image& image) {
+  // HWC floats -> [1, C, H, W]
+  return torch::from_blob(const_cast<float*>(image.data.data()), {image.height, image.width, image.channels},
+                          torch::kFloat)
+      .permute({2, 0, 1})
+      .unsqueeze(0)
+      .contiguous();
+}
+
+at::Tensor mask_tensor(const Mask& mask) {
+  return torch::from_blob(const_cast<std::uint8_t*>(mask.data.data()), {1, 1, mask.height, mask.width}, torch::kUInt8)
+      .to(torch::kFloat);
+}
+
+Image tensor_image(const at::Tensor& t) {  // [1, C, H, W] -> HWC float image
+  const at::Tensor hwc = t.detach().to(torch::kFloat).squeeze(0).permute({1, 2, 0}).contiguous();
+  Image out(static_cast<int>(hwc.size(1)), static_cast<int>(hwc.size(0)), static_cast<int>(hwc.size(2)));
+  std::memcpy(out.data.data(), hwc.data_ptr<float>(), out.data.size() * sizeof(float));
+  return out;
+}
+
+}  // namespace
+
+struct DiffusionViewGenerator::Impl {
+  MethodConfig config;
+  c10::Device device{c10::kCPU};
+  c10::ScalarType dtype = c10::kFloat;
+  ModelFolder depth_folder;
+  std::string inpaint_unet_dir;
+  TokenizerMode tokenizer_mode = TokenizerMode::HfSd2;
+  std::unique_ptr<ClipTokenizer> tokenizer;
+  CLIPTextModel text_encoder{nullptr};
+  UNet2DConditionModel depth_unet{nullptr}, inpaint_unet{nullptr};
+  AutoencoderKL vae{nullptr};
+  SchedulerConfig scheduler_config;
+  std::map<std::string, at::Tensor> embeddings;  // by direction word
+  std::map<std::string, double> seconds;
+
+  at::Tensor encode_text(const std::string& text) {
+    const auto ids = tokenizer->tokenize_padded(text, tokenizer_mode);
+    const at::Tensor t = torch::tensor(ids, torch::kLong).unsqueeze(0).to(device);
+    return text_encoder->forward(t);
+  }
+
+  const at::Tensor& embeddings_for(const std::string& direction) {
+    auto it = embeddings.find(direction);
+    if (it != embeddings.end()) return it->second;
+    const auto t0 = std::chrono::steady_clock::now();
+    torch::NoGradGuard no_grad;
+    // Classifier-free guidance batch: [uncond (negative prompt), cond].
+    const at::Tensor e = torch::cat({encode_text(config.guide.negative_prompt),
+                                     encode_text(view_prompt(config.guide.prompt, direction))});
+    seconds["text_encoder"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return embeddings.emplace(direction, e).first->second;
+  }
+};
+
+DiffusionViewGenerator::DiffusionViewGenerator(const MethodConfig& config, const DiffusionModelPaths& paths)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.config = config;
+  init_torch_runtime();
+  m.device = choose_device("auto");
+  m.dtype = parse_dtype(config.guide.dtype, m.device);
+  const auto t0 = std::chrono::steady_clock::now();
+  m.depth_folder = ModelFolder::open(paths.depth_model, "", 5);
+  const PaintMode mode = parse_paint_mode(config.guide.mode);
+  const bool needs_inpaint = mode.inpainting && config.guide.use_inpainting && config.camera.views.size() > 1;
+  if (needs_inpaint) {
+    if (paths.inpaint_model.empty()) fail("the inpainting model is required (--inpaint-model) for this mode");
+    m.inpaint_unet_dir = ModelFolder::open(paths.inpaint_model, "", 9).unet;
+  }
+  m.tokenizer = std::make_unique<ClipTokenizer>(ClipTokenizer::load(m.depth_folder.tokenizer));
+  m.tokenizer_mode = tokenizer_mode_of(m.depth_folder.tokenizer);
+  // Both UNets share the depth model's VAE and text encoder, as in the reference.
+  m.text_encoder = load_clip_text(m.depth_folder.text_encoder, m.dtype, m.device);
+  m.depth_unet = load_unet(m.depth_folder.unet, m.dtype, m.device, 5);
+  if (!m.inpaint_unet_dir.empty()) m.inpaint_unet = load_unet(m.inpaint_unet_dir, m.dtype, m.device, 9);
+  m.vae = load_vae(m.depth_folder.vae, m.dtype, m.device);
+  m.text_encoder->eval();
+  m.depth_unet->eval();
+  if (m.inpaint_unet) m.inpaint_unet->eval();
+  m.vae->eval();
+  m.scheduler_config = SchedulerConfig::load(m.depth_folder.scheduler).with_class(scheduler_class(config.guide.scheduler));
+  m.seconds["load"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::int64_t factor = m.vae->downsample_factor();
+  if (config.crop.image_size % factor != 0)
+    fail("crop.image_size " + std::to_string(config.crop.image_size) + " is not a multiple of the VAE factor " +
+         std::to_string(factor));
+}
+
+DiffusionViewGenerator::~DiffusionViewGenerator() = default;
+
+std::string DiffusionViewGenerator::describe() const {
+  const Impl& m = *impl_;
+  std::ostringstream s;
+  const std::string dt = dtype_label(m.dtype);
+  s << "models (" << dt << ", " << m.device.str() << "):\n";
+  s << "  depth UNet     " << m.depth_folder.unet << ": " << describe_model_size(model_size(*m.depth_unet)) << "\n";
+  if (m.inpaint_unet)
+    s << "  inpaint UNet   " << m.inpaint_unet_dir << ": " << describe_model_size(model_size(*m.inpaint_unet)) << "\n";
+  s << "  VAE            " << m.depth_folder.vae << ": " << describe_model_size(model_size(*m.vae)) << "\n";
+  s << "  text encoder   " << m.depth_folder.text_encoder << ": " << describe_model_size(model_size(*m.text_encoder))
+    << "\n";
+  s << "  loaded in " << m.seconds.at("load") << " s\n";
+  return s.str();
+}
+
+std::map<std::string, double> DiffusionViewGenerator::seconds_by_part() const { return impl_->seconds; }
+
+Image DiffusionViewGenerator::generate(const ViewDiffusionInput& input, const std::function<void(int, int)>& on_step) {
+  Impl& m = *impl_;
+  torch::NoGradGuard no_grad;
+  const auto t0 = std::chrono::steady_clock::now();
+  TextureSamplerInputs in;
+  in.text_embeddings = m.embeddings_for(input.direction);
+  in.image = image_tensor(input.rgb_crop);
+  in.depth = image_tensor(input.depth_crop);
+  in.update_mask = mask_tensor(input.update_crop);
+  if (!input.checker_mask.empty()) in.check_mask = mask_tensor(input.checker_mask);
+  in.image_size = m.config.crop.image_size;
+  in.latent_size = in.image_size / m.vae->downsample_factor();
+  // The same seeded noise for every view (METHOD.md s4.4); the posterior draws depend on the
+  // view only, so a resumed run draws exactly what an uninterrupted one would.
+  const auto seed = static_cast<std::uint64_t>(m.config.guide.seed);
+  in.draw_missing_noise(m.vae->config().latent_channels, seed,
+                        seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(input.view_index) + 1);
+  TextureSamplerOptions options = TextureSamplerOptions::from_config(m.config.guide, input.view_index > 0);
+  options.use_inpaint = input.use_inpainting;
+  options.blend = input.blend_keep;
+  TextureSamplerModels models{m.depth_unet.get(), m.inpaint_unet ? m.inpaint_unet.get() : nullptr, m.vae.get()};
+  auto scheduler = make_scheduler(m.scheduler_config);
+  const TextureSamplerResult r = texture_img2img_step(models, *scheduler, in, options, on_step);
+  m.seconds["sampling"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return tensor_image(r.target_rgb);
+}
+
+}  // namespace texture

@@ -1,0 +1,37 @@
+// The diffusion half of a painting view (METHOD.md s4.4) on Stable Diffusion 2: loads the
+// depth model (UNet, VAE, text encoder, tokenizer, scheduler) and the inpainting UNet once,
+// encodes "{prompt}, {direction} view" once per direction, and runs TEXTure's sampling loop
+// (diffusion/texture_sampler.h) per view. libtorch stays behind the pimpl.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+
+#include "core/method_config.h"
+#include "pipeline/painter.h"
+
+namespace texture {
+
+struct DiffusionModelPaths {
+  std::string depth_model;    // diffusers folder or Hugging Face repo id (resolved offline)
+  std::string inpaint_model;  // "" = no inpainting UNet (the first view never needs it)
+};
+
+class DiffusionViewGenerator : public ViewGenerator {
+ public:
+  DiffusionViewGenerator(const MethodConfig& config, const DiffusionModelPaths& paths);
+  ~DiffusionViewGenerator() override;
+  Image generate(const ViewDiffusionInput& input, const std::function<void(int, int)>& on_step) override;
+
+  // One line per loaded model: path, parameters, size, dtype.
+  std::string describe() const;
+  // Seconds spent in the UNets, the VAE and the text encoder so far.
+  std::map<std::string, double> seconds_by_part() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace texture

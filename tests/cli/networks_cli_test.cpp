@@ -1,0 +1,99 @@
+// The network commands through the built binary: debug run unet / vae-encode / vae-decode on
+// reference cases (outputs compared with the case's expected tensors), make-tiny-model + bench
+// on the folder it writes, and one-line errors for bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "io/safetensors.h"
+#include "test_support.h"
+
+namespace texture {
+namespace {
+namespace fs = std::filesystem;
+using test::shell_quote;
+
+double max_abs_diff(const TensorView& a, const TensorView& b) {
+  if (a.shape != b.shape) return INFINITY;
+  const auto x = a.to_f64(), y = b.to_f64();
+  double m = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) m = std::max(m, std::abs(x[i] - y[i]));
+  return m;
+}
+
+double atol_of(const SafetensorsFile& f, const std::string& name) { return std::stod(f.metadata().at("atol." + name)); }
+
+// Runs `debug run COMPONENT` and checks every expected output against the case.
+void check_component(const std::string& component, const fs::path& model, const fs::path& case_path,
+                     const std::vector<std::string>& outputs) {
+  const auto out = test::temp_dir("cli_" + component) / "out.safetensors";
+  const auto r = test::run_cli("debug run " + component + " --model " + shell_quote(model.string()) + " --case " +
+                               shell_quote(case_path.string()) + " -o " + shell_quote(out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto got = SafetensorsFile::open(out.string());
+  auto expected = SafetensorsFile::open(case_path.string());
+  for (const auto& name : outputs) {
+    ASSERT_NE(got->find(name), nullptr) << name;
+    EXPECT_EQ(got->get(name).dtype, DType::F32);
+    EXPECT_LE(max_abs_diff(got->get(name), expected->get(name)), atol_of(*expected, name)) << component << " " << name;
+  }
+}
+
+TEST(NetworksCli, DebugRunUnetMatchesTheCase) {
+  const auto ref = test::reference_dir();
+  check_component("unet", ref / "unet_depth", ref / "unet_depth" / "case_odd_size.safetensors", {"out_sample"});
+  check_component("unet", ref / "unet_inpaint", ref / "unet_inpaint" / "case_t981.safetensors", {"out_sample"});
+}
+
+TEST(NetworksCli, DebugRunVaeMatchesTheCases) {
+  const auto ref = test::reference_dir() / "vae";
+  check_component("vae-encode", ref, ref / "case_encode_nonsquare.safetensors",
+                  {"moments", "mean", "logvar", "std", "sample", "sample_scaled"});
+  check_component("vae-decode", ref, ref / "case_decode_nonsquare.safetensors", {"image"});
+}
+
+TEST(NetworksCli, DebugRunErrorsAreOneLine) {
+  const auto ref = test::reference_dir();
+  const auto out = test::temp_dir("cli_net_err") / "o.safetensors";
+  // A VAE folder given as a UNet, and a case file that is not there.
+  auto r = test::run_cli("debug run unet --model " + shell_quote((ref / "vae").string()) + " --case " +
+                         shell_quote((ref / "unet_depth" / "case_t1.safetensors").string()) + " -o " +
+                         shell_quote(out.string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("AutoencoderKL"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  r = test::run_cli("debug run vae-decode --model " + shell_quote((ref / "vae").string()) + " --case /nonexistent.st -o " +
+                    shell_quote(out.string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(NetworksCli, MakeTinyModelThenBenchReadsIt) {
+  const auto dir = test::temp_dir("cli_tiny_model") / "m";
+  auto r = test::run_cli("make-tiny-model --kind inpaint " + shell_quote(dir.string()) + " --seed 3");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::is_regular_file(dir / "unet" / "diffusion_pytorch_model.safetensors"));
+  r = test::run_cli("bench unet --model " + shell_quote(dir.string()) + " --dtype fp32 --repeat 1 --latent-size 16 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["dtype"], "fp32");
+  ASSERT_EQ(j["rows"].size(), 1u);
+  EXPECT_GT(j["rows"][0]["median_s"].get<double>(), 0);
+  EXPECT_GT(j["rows"][0]["gflop"].get<double>(), 0);
+  EXPECT_GT(j["peak_rss_gb"].get<double>(), 0);
+  EXPECT_GT(j["parameters"].get<double>(), 1e6);
+  r = test::run_cli("bench load --model " + shell_quote(dir.string()) + " --model " + shell_quote(dir.string()) +
+                    " --dtype bf16 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["dtype"], "bf16");
+  // A folder without a UNet is a clear error.
+  r = test::run_cli("bench unet --model " + shell_quote((dir / "vae").string()) + " --repeat 1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("unet"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace texture

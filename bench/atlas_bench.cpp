@@ -2,7 +2,8 @@
 // mesh; counters report the atlas metrics (as uvcheck.py defines them) next to the time.
 //   build-*/atlas_bench [--benchmark_filter=armadillo]
 // The meshes come from $TEXTURE_CGAL_MESHES, else they are extracted from the libcgal-demo
-// tarball into /tmp/texture-cgal once.
+// tarball into /tmp/texture-cgal once. With $TEXTURE_ATLAS_BENCH_OUT set, each unwrapped mesh
+// is also written there as NAME.obj, for /work/shared/tools/uvcheck.py (docs/ATLAS.md).
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -11,6 +12,7 @@
 
 #include "atlas/unwrap.h"
 #include "io/mesh_io.h"
+#include "io/obj_export.h"
 
 namespace {
 
@@ -36,10 +38,15 @@ void BM_Unwrap(benchmark::State& state, const std::string& name) {
   }
   const texture::Mesh mesh = texture::load_mesh(path.string());
   texture::UnwrapStats stats;
+  texture::Mesh m;
   for (auto _ : state) {
-    texture::Mesh m = mesh;
+    m = mesh;
     stats = texture::unwrap(m);
     benchmark::DoNotOptimize(m.uvs.data());
+  }
+  if (const char* out = std::getenv("TEXTURE_ATLAS_BENCH_OUT")) {
+    fs::create_directories(out);
+    texture::save_obj((fs::path(out) / (name + ".obj")).string(), m, nullptr);
   }
   state.counters["faces"] = stats.faces;
   state.counters["charts"] = stats.charts;

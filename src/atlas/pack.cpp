@@ -232,10 +232,10 @@ bool first_fit(const Occupancy& occ, const Footprint& f, int max_y, int* best_x,
     }
     return -1;
   };
-  // Rows are scanned in steps of an eighth of the footprint's height, then the rows just
+  // Rows are scanned in steps of a sixteenth of the footprint's height, then the rows just
   // below the first hit are scanned one by one: nearly the exact bottom-left position for a
   // fraction of the work on big charts.
-  const int step = std::max(1, f.height / 8);
+  const int step = std::max(1, f.height / 16);
   const int last = std::min(n - f.height, max_y);
   for (int y = 0; y <= last; y += step) {
     const int x = fit_in_row(y);

@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <exception>
 #include <cmath>
 #include <numeric>
@@ -112,7 +110,6 @@ void flatten_or_split(const Surface& surface, const std::vector<int>& faces, con
   if (has_border && curvature <= options.max_chart_curvature && atlas::lscm_flatten(m, &chart.uv)) {
     const atlas::ChartDistortion d = atlas::measure_chart(m, chart.uv);
     const bool crossing = atlas::border_self_intersects(m, chart.uv);
-    if (getenv("ATLAS_DEBUG")) fprintf(stderr, "chart %zu faces: flipped %d l2 %.4f crossing %d curv %.2f\n", faces.size(), d.flipped, d.stretch_l2, crossing, curvature);
     if (d.flipped == 0 && d.stretch_l2 <= options.max_chart_stretch && !crossing) {
       if (d.orientation < 0)  // mirrored as a whole: mirror back so every chart faces up
         for (auto& p : chart.uv) p.x() = -p.x();

@@ -50,6 +50,7 @@ void add_case_options(CLI::App* cmd, RunnerArgs& a, bool with_dtype) {
   if (with_dtype) {
     cmd->add_option("--dtype", a.device.dtype, "fp32 (default, as the fixtures) | bf16 | fp16 | auto");
     cmd->add_option("--device", a.device.device, "cpu (default) | cuda | auto");
+    cmd->add_option("--threads", a.device.threads, "intra-op threads (default: all cores)")->check(CLI::Range(0, 1024));
   }
 }
 

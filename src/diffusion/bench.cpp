@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 
 #include <ATen/ATen.h>
 #include <nlohmann/json.hpp>
@@ -27,6 +28,18 @@ double seconds_since(clock_type::time_point t0) {
   return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
 
+double process_cpu_seconds() {
+  struct rusage u {};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 template <class F>
 BenchRow time_calls(const std::string& label, const BenchOptions& o, F&& call) {
   BenchRow row;
@@ -37,16 +50,17 @@ BenchRow time_calls(const std::string& label, const BenchOptions& o, F&& call) {
     row.gflop = counter.flops() / 1e9;
   }
   for (int i = 1; i < o.warmup; ++i) call();
+  std::vector<double> cpu;
   for (int i = 0; i < std::max(1, o.repeat); ++i) {
     const auto t0 = clock_type::now();
+    const double c0 = process_cpu_seconds();
     call();
     row.times_s.push_back(seconds_since(t0));
+    cpu.push_back(process_cpu_seconds() - c0);
   }
-  auto sorted = row.times_s;
-  std::sort(sorted.begin(), sorted.end());
-  row.median_s = sorted[sorted.size() / 2];
-  if (sorted.size() % 2 == 0) row.median_s = 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
-  row.min_s = sorted.front();
+  row.median_s = median(row.times_s);
+  row.min_s = *std::min_element(row.times_s.begin(), row.times_s.end());
+  row.cpu_s = median(cpu);
   return row;
 }
 
@@ -194,13 +208,19 @@ std::string bench_report_text(const BenchReport& r) {
                 r.device.c_str(), r.dtype.c_str(), r.threads, double(r.parameters) / 1e6, r.model_gb, r.setup_s);
   s += buf;
   for (const auto& row : r.rows) {
-    std::snprintf(buf, sizeof buf, "%-60s median %8.4f s  min %8.4f s", row.label.c_str(), row.median_s, row.min_s);
+    std::snprintf(buf, sizeof buf, "%-58s median %8.4f s  min %8.4f s  cpu %8.4f s", row.label.c_str(), row.median_s,
+                  row.min_s, row.cpu_s);
     s += buf;
     if (row.gflop > 0) {
       std::snprintf(buf, sizeof buf, "  %8.1f GFLOP  %7.1f GFLOP/s", row.gflop, row.gflop / row.median_s);
       s += buf;
     }
     s += "\n";
+  }
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) == 3) {
+    std::snprintf(buf, sizeof buf, "load average %.1f (the machine's other work shares the cores)\n", load[0]);
+    s += buf;
   }
   std::snprintf(buf, sizeof buf, "peak RSS %.2f GB\n", r.peak_rss_gb);
   s += buf;
@@ -219,9 +239,12 @@ std::string bench_report_json(const BenchReport& r) {
   j["model_gb"] = r.model_gb;
   j["setup_s"] = r.setup_s;
   j["peak_rss_gb"] = r.peak_rss_gb;
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) == 3) j["load_average"] = load[0];
   j["rows"] = nlohmann::json::array();
   for (const auto& row : r.rows) {
-    nlohmann::json e = {{"label", row.label}, {"median_s", row.median_s}, {"min_s", row.min_s}, {"times_s", row.times_s}};
+    nlohmann::json e = {{"label", row.label}, {"median_s", row.median_s}, {"min_s", row.min_s}, {"cpu_s", row.cpu_s},
+                          {"times_s", row.times_s}};
     if (row.gflop > 0) {
       e["gflop"] = row.gflop;
       e["gflop_per_s"] = row.gflop / row.median_s;

@@ -27,6 +27,10 @@ struct BenchRow {
   std::string label;           // e.g. "unet bf16 full B2 64x64 seq77"
   double median_s = 0;
   double min_s = 0;
+  // Median process CPU time (user + system, all threads) per call. On a shared machine the
+  // wall time includes waiting for cores; cpu_s / threads is what an idle machine would take
+  // if the threads scale perfectly (an optimistic bound, reported beside the wall time).
+  double cpu_s = 0;
   double gflop = 0;            // per call, 0 when unknown
   std::vector<double> times_s;
 };

@@ -42,7 +42,7 @@ std::string case_prompt(const CaseFile& c) {
 
 void run_text_encoder_case(const std::string& model_dir, const std::string& case_path, const std::string& out_path,
                            const RunnerDevice& rd) {
-  init_torch_runtime();
+  init_torch_runtime(rd.threads);
   torch::NoGradGuard no_grad;
   const auto device = choose_device(rd.device);
   const auto dtype = parse_dtype(rd.dtype, device);
@@ -103,7 +103,7 @@ void run_scheduler_case(const std::string& scheduler_dir, const std::string& cas
 
 void run_depth2img_case(const Depth2ImgRunnerPaths& p, const std::string& case_path, const std::string& out_path,
                         const RunnerDevice& rd) {
-  init_torch_runtime();
+  init_torch_runtime(rd.threads);
   torch::NoGradGuard no_grad;
   const auto device = choose_device(rd.device);
   const auto dtype = parse_dtype(rd.dtype, device);
@@ -148,7 +148,7 @@ void run_depth2img_case(const Depth2ImgRunnerPaths& p, const std::string& case_p
 void run_img2img_step_case(const std::string& unet_dir, const std::string& inpaint_unet_dir, const std::string& vae_dir,
                            const std::string& scheduler_dir, const std::string& case_path, const std::string& out_path,
                            const RunnerDevice& rd) {
-  init_torch_runtime();
+  init_torch_runtime(rd.threads);
   torch::NoGradGuard no_grad;
   const auto device = choose_device(rd.device);
   const auto dtype = parse_dtype(rd.dtype, device);

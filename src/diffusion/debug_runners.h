@@ -11,6 +11,7 @@ namespace texture::diffusion {
 struct RunnerDevice {
   std::string dtype = "fp32";  // fp32 (the fixtures) | bf16 | fp16 | auto
   std::string device = "cpu";  // cpu | cuda | auto
+  int threads = 0;             // intra-op threads; 0 = the machine's cores
 };
 
 void run_text_encoder_case(const std::string& model_dir, const std::string& case_path, const std::string& out_path,

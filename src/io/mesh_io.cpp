@@ -119,7 +119,11 @@ Material convert_material(const aiScene& scene, const aiMaterial& m, const std::
     std::error_code ec;
     if (!fs::exists(file, ec))
       fail_file(path, "material '" + out.name + "' references a missing texture " + file.string());
-    out.diffuse_texture = load_image_rgb(file.string());
+    try {
+      out.diffuse_texture = load_image_rgb(file.string());
+    } catch (const Error& e) {  // name the mesh too: that is the file the user passed
+      fail_file(path, "material '" + out.name + "' texture: " + e.what());
+    }
   }
   return out;
 }

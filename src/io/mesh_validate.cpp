@@ -396,6 +396,9 @@ void prevalidate_ply(const std::string& path, const Bytes& bytes) {
     fail_file(path, "header element counts need at least " + std::to_string(static_cast<long long>(min_bytes)) +
                         " bytes but the body has " + std::to_string(reader.remaining()));
   if (!have_vertex || vertices == 0) fail_file(path, "no vertices");
+  bool have_faces = false;
+  for (const auto& e : elements) have_faces = have_faces || ((e.name == "face" || e.name == "tristrips") && e.count > 0);
+  if (!have_faces) fail_file(path, "has vertices but no faces");
 
   PlyValues values(path, bytes, body, format);
   for (const auto& e : elements) {

@@ -11,6 +11,7 @@
 #include "image/ops.h"
 #include "paint/projection_adam.h"
 #include "paint/texel_taps.h"
+#include "render/parallel.h"
 
 namespace texture {
 namespace {
@@ -92,16 +93,23 @@ StencilSystem build_system(const RasterFrame& frame, int tex_w, int tex_h, int c
 
 void stencil_multiply(const StencilSystem& s, const std::vector<double>& x, std::vector<double>& y) {
   const int c = s.channels;
-  for (std::size_t j = 0; j < s.size(); ++j) {
-    double acc[4] = {0, 0, 0, 0};
-    for (int d = 0; d < 9; ++d) {
-      const std::int32_t k = s.nb[j][d];
-      if (k < 0) continue;
-      const double a = s.a[j][d];
-      for (int ch = 0; ch < c; ++ch) acc[ch] += a * x[static_cast<std::size_t>(k) * c + ch];
+  const std::size_t n = s.size();
+  // Rows are independent: split them into chunks for the cores (the stencil pass is the
+  // solver's whole cost).
+  const int chunks = n < 4096 ? 1 : 16;
+  render_detail::parallel_for(chunks, 0, [&](int chunk) {
+    const std::size_t lo = n * chunk / chunks, hi = n * (chunk + 1) / chunks;
+    for (std::size_t j = lo; j < hi; ++j) {
+      double acc[4] = {0, 0, 0, 0};
+      for (int d = 0; d < 9; ++d) {
+        const std::int32_t k = s.nb[j][d];
+        if (k < 0) continue;
+        const double a = s.a[j][d];
+        for (int ch = 0; ch < c; ++ch) acc[ch] += a * x[static_cast<std::size_t>(k) * c + ch];
+      }
+      for (int ch = 0; ch < c; ++ch) y[j * c + ch] = acc[ch];
     }
-    for (int ch = 0; ch < c; ++ch) y[j * c + ch] = acc[ch];
-  }
+  });
 }
 
 // Jacobi-preconditioned conjugate gradients, one independent run per channel (they share the
@@ -114,7 +122,10 @@ int solve_cg(const StencilSystem& s, std::vector<double>& x, const DirectSolverO
   for (std::size_t j = 0; j < n; ++j) inv_diag[j] = 1.0 / s.a[j][4];
   stencil_multiply(s, x, q);
   std::array<double, 4> rz{}, rhs_norm{}, res{};
-  std::array<bool, 4> done{};
+  std::array<bool, 4> done{}, stop_after{};
+  std::array<double, 4> gained{};
+  std::array<std::vector<double>, 4> history;  // cumulative gain after each step
+  constexpr std::size_t kGainWindow = 10;
   for (std::size_t i = 0; i < n * c; ++i) {
     r[i] = s.rhs[i] - q[i];
     z[i] = r[i] * inv_diag[i / c];
@@ -140,6 +151,20 @@ int solve_cg(const StencilSystem& s, std::vector<double>& x, const DirectSolverO
       // rounding noise in a direction the view does not constrain.
       if (!done[ch] && !(pq[ch] > 0)) done[ch] = true;
       alpha[ch] = done[ch] ? 0.0 : rz[ch] / pq[ch];
+      // This step lowers the quadratic objective by alpha * rz / 2. Once the last
+      // kGainWindow steps together gain less than objective_tolerance of all the gain so
+      // far, what is left is the slow tail of nearly unconstrained directions (texels a view
+      // barely touches), which no longer moves the loss. (Single CG steps are no guide:
+      // their gains fluctuate by orders of magnitude.)
+      if (!done[ch]) {
+        const double gain = 0.5 * alpha[ch] * rz[ch];
+        gained[ch] += gain;
+        history[ch].push_back(gained[ch]);
+        const std::size_t k = history[ch].size();
+        if (k > kGainWindow &&
+            history[ch][k - 1] - history[ch][k - 1 - kGainWindow] < opt.objective_tolerance * gained[ch])
+          stop_after[ch] = true;
+      }
     }
     res.fill(0);
     for (std::size_t i = 0; i < n * c; ++i) {
@@ -155,7 +180,7 @@ int solve_cg(const StencilSystem& s, std::vector<double>& x, const DirectSolverO
       if (done[ch]) continue;
       beta[ch] = rz_new[ch] / rz[ch];
       rz[ch] = rz_new[ch];
-      if (!(res[ch] > opt.relative_tolerance * opt.relative_tolerance * rhs_norm[ch])) done[ch] = true;
+      if (!(res[ch] > opt.relative_tolerance * opt.relative_tolerance * rhs_norm[ch]) || stop_after[ch]) done[ch] = true;
     }
     for (std::size_t i = 0; i < n * c; ++i) {
       const int ch = static_cast<int>(i % c);

@@ -67,8 +67,12 @@ struct ProjectionResult {
 };
 
 struct DirectSolverOptions {
-  int max_iterations = 300;      // per system (colour, meta)
-  double relative_tolerance = 1e-6;  // stop when |r| <= tol * |B'W t|
+  int max_iterations = 300;          // per system (colour, meta)
+  double relative_tolerance = 1e-6;  // stop when |r| <= tol * |B'W t| ...
+  // ... or when 10 steps gain < tol * the gain so far. Off by default: stopping on the gain
+  // leaves weakly seen texels unconverged, and they show in other views (the round-trip test
+  // drops from 52.6 to 32.7 dB PSNR with 1e-6).
+  double objective_tolerance = 0;
 };
 
 // The direct solver: per texel, accumulate the normal equations sum w b_i b_j and sum w b_i t

@@ -87,6 +87,7 @@ ProjectionResult solve_projection_adam(const ProjectionProblem& p, Image& textur
   const auto masked_weights = weights.index_select(0, selected);
   const auto masked_target = target.index_select(2, selected);
   const auto object = torch::nonzero(mask.flatten() == 1).flatten();
+  if (object.numel() == 0) fail("projection: the view has no object pixel (the mesh is out of frame)");
   const int cache_c = p.z_cache.channels;
   const auto cache = to_nchw(p.z_cache).reshape({1, cache_c, -1}).index_select(2, object).slice(1, 0, 1);
 
@@ -107,7 +108,10 @@ ProjectionResult solve_projection_adam(const ProjectionProblem& p, Image& textur
     auto pred = rgb_render.reshape({1, 3, -1}).index_select(2, selected);
     // The reference adds ((pred - pred.detach())^2 * w).mean(): exactly 0 with a zero
     // gradient, so it is left out.
-    auto loss = ((pred - masked_target).pow(2) * masked_weights).mean();
+    // With no weighted pixel the reference's mean is NaN and its backward writes NaN into
+    // the texture; here the colour term is then left out (the texture keeps its values).
+    auto loss = selected.numel() > 0 ? ((pred - masked_target).pow(2) * masked_weights).mean()
+                                     : torch::zeros({}, torch::kFloat32);
     auto meta_features = torch::grid_sampler(meta, grid, 0, 1, false) * mask;
     meta_render = meta_features * mask;  // over a black background, not clamped
     auto z = meta_render.reshape({1, meta_c, -1}).index_select(2, object).slice(1, 0, 1);

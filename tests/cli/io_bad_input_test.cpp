@@ -166,7 +166,7 @@ std::vector<BadInput> cases() {
       {"gltf_bad_reference", "missing", [](auto d) {
          return file(d, "r.glb", test::edit_glb(good_glb(d), [](nlohmann::json& j) { j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 77; }));
        }},
-      {"gltf_node_cycle", "parent", [](auto d) {
+      {"gltf_node_cycle", "cycle", [](auto d) {
          return file(d, "n.glb", test::edit_glb(good_glb(d), [](nlohmann::json& j) {
            j["nodes"] = nlohmann::json::parse(R"([{"mesh": 0, "children": [1]}, {"children": [0]}])");
          }));

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/safetensors.h"
-#include "test_support.h"
+#include "support/test_support.h"
 
 namespace texture {
 namespace {

@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "diffusion/case_file.h"
+#include "diffusion/runtime.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {
@@ -21,6 +22,9 @@ struct Models {
   CLIPTextModel te{nullptr};
   ClipTokenizer tok = ClipTokenizer::load((test::reference_dir() / "tokenizer/bpe_simple_vocab_16e6.txt.gz").string());
   Models() {
+    // One intra-op thread: the suite shares 2 cores with the build, where spinning OpenMP
+    // threads run several times slower than one (this is a parity test, not a benchmark).
+    init_torch_runtime(1);
     const fs::path r = test::reference_dir();
     unet = load_unet((r / "unet_depth").string(), at::kFloat, at::kCPU, 5);
     inpaint = load_unet((r / "unet_inpaint").string(), at::kFloat, at::kCPU, 9);

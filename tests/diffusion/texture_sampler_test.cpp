@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "diffusion/case_file.h"
+#include "diffusion/runtime.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {
@@ -20,6 +21,9 @@ struct Models {
   UNet2DConditionModel unet{nullptr}, inpaint{nullptr};
   AutoencoderKL vae{nullptr};
   Models() {
+    // One intra-op thread: the suite shares 2 cores with the build, where spinning OpenMP
+    // threads run several times slower than one (this is a parity test, not a benchmark).
+    init_torch_runtime(1);
     const fs::path r = test::reference_dir();
     unet = load_unet((r / "unet_depth").string(), at::kFloat, at::kCPU, 5);
     inpaint = load_unet((r / "unet_inpaint").string(), at::kFloat, at::kCPU, 9);

@@ -16,7 +16,7 @@
 #include "diffusion/tokenizer.h"
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
-#include "test_support.h"
+#include "support/test_support.h"
 
 namespace texture::diffusion {
 namespace {

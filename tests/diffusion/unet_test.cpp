@@ -14,7 +14,7 @@
 #include "diffusion/case_file.h"
 #include "diffusion/runtime.h"
 #include "diffusion/unet.h"
-#include "test_support.h"
+#include "support/test_support.h"
 
 namespace texture::diffusion {
 namespace {

@@ -13,7 +13,7 @@
 #include "diffusion/vae.h"
 #include "diffusion/weights.h"
 #include "io/safetensors.h"
-#include "test_support.h"
+#include "support/test_support.h"
 
 namespace texture::diffusion {
 namespace {

@@ -12,7 +12,7 @@
 #include "diffusion/layers.h"
 #include "diffusion/weights.h"
 #include "io/safetensors.h"
-#include "test_support.h"
+#include "support/test_support.h"
 
 namespace texture::diffusion {
 namespace {
@@ -21,9 +21,9 @@ namespace fs = std::filesystem;
 // A two-layer module with nested names: "proj.weight", "proj.bias", "block.norm.weight", ...
 struct TinyImpl : torch::nn::Module {
   TinyImpl() {
-    proj = register_module("proj", Linear(3, 2, true, {}));
+    proj = register_module("proj", Linear(3, 2, true, LayerAlloc{}));
     auto block = std::make_shared<torch::nn::Module>();
-    norm = GroupNorm(1, 2, 1e-5, {});
+    norm = GroupNorm(1, 2, 1e-5, LayerAlloc{});
     block->register_module("norm", norm.ptr());
     register_module("block", block);
   }

@@ -79,7 +79,9 @@ TEST(SpectralBasis, TwentyRangeNormalisedFunctionsInTwoBands) {
   for (int c = 0; c < basis.functions.cols(); ++c) {
     EXPECT_NEAR(basis.functions.col(c).maxCoeff() - basis.functions.col(c).minCoeff(), 1.0, 1e-12) << c;
     EXPECT_GT(basis.eigenvalues[c], 1e-3) << "the constant eigenfunction was not dropped";
-    if (c > 0) EXPECT_GE(basis.eigenvalues[c], basis.eigenvalues[c - 1]);
+    if (c > 0) {
+      EXPECT_GE(basis.eigenvalues[c], basis.eigenvalues[c - 1]);
+    }
   }
   // Deterministic.
   const SpectralBasis again = compute_spectral_basis(m, cfg);

@@ -110,7 +110,9 @@ TEST(CotanLaplacian, RobustToIrregularDegenerateAndNonManifoldInput) {
   EXPECT_LT(d.eigenvalues[2], 1e-3);
   EXPECT_GT(s.eigenvalues[3], 0.1);
   for (int i = 0; i < 8; ++i)
-    if (i != 2) EXPECT_NEAR(s.eigenvalues[i], d.eigenvalues[i], 1e-8 * (1.0 + d.eigenvalues[i])) << i;
+    if (i != 2) {
+      EXPECT_NEAR(s.eigenvalues[i], d.eigenvalues[i], 1e-8 * (1.0 + d.eigenvalues[i])) << i;
+    }
   EXPECT_TRUE(s.eigenvectors.allFinite());
   EXPECT_EQ(s.eigenvectors.row(n + 5).norm(), 0.0);
   const Eigen::MatrixXd gram = s.eigenvectors.transpose() * lap.mass.asDiagonal() * s.eigenvectors;

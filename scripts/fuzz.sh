@@ -25,7 +25,11 @@ status=0
 for target in "${targets[@]}"; do
   corpus="$build/corpus/$target"
   mkdir -p "$corpus"
-  if [ "$target" = mesh_loader_fuzz ]; then "$build/fuzz/make_fuzz_seeds" "$corpus" >/dev/null; fi
+  if [ "$target" = mesh_loader_fuzz ]; then
+    "$build/fuzz/make_fuzz_seeds" "$corpus" >/dev/null
+    # Inputs that once crashed: replayed first, and kept in the corpus.
+    cp "$here"/fuzz/regressions/* "$corpus"/ 2>/dev/null || true
+  fi
   echo "fuzz.sh: running $target for ${seconds}s"
   # -rss_limit_mb: assimp may legitimately allocate for large valid inputs; -timeout: a hang.
   if ! "$build/fuzz/$target" "$corpus" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \

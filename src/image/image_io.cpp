@@ -35,8 +35,22 @@ Image decode(const unsigned char* bytes, size_t size, const std::string& name, i
   int w = 0, h = 0, c = 0;
   const int len = static_cast<int>(size);
   // Header first: absurd dimensions must be refused before stb allocates for them.
-  if (!stbi_info_from_memory(bytes, len, &w, &h, &c))
+  if (!stbi_info_from_memory(bytes, len, &w, &h, &c)) {
+    // stb refuses headers whose pixel count overflows its int arithmetic without saying so;
+    // for PNG the IHDR dimensions are easy to read and make the message precise.
+    static const unsigned char kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (size >= 24 && std::equal(kPngSignature, kPngSignature + 8, bytes)) {
+      auto be32 = [&](size_t at) {
+        return (std::uint32_t(bytes[at]) << 24) | (std::uint32_t(bytes[at + 1]) << 16) |
+               (std::uint32_t(bytes[at + 2]) << 8) | std::uint32_t(bytes[at + 3]);
+      };
+      const std::uint32_t pw = be32(16), ph = be32(20);
+      if (pw > static_cast<std::uint32_t>(kMaxImageDimension) || ph > static_cast<std::uint32_t>(kMaxImageDimension))
+        fail_file(name, "image dimensions " + std::to_string(pw) + "x" + std::to_string(ph) +
+                            " exceed the limit of " + std::to_string(kMaxImageDimension));
+    }
     fail_file(name, std::string("not a readable image (") + stbi_failure_reason() + ")");
+  }
   if (w <= 0 || h <= 0) fail_file(name, "image has zero size");
   if (w > kMaxImageDimension || h > kMaxImageDimension)
     fail_file(name, "image dimensions " + std::to_string(w) + "x" + std::to_string(h) +

@@ -416,6 +416,10 @@ void prevalidate_ply(const std::string& path, const Bytes& bytes) {
         const double n = values.read(p.count_type);
         if (n < 0 || n > 65536) fail_file(path, "bad list length " + std::to_string(n) + " in element '" + e.name + "'");
         const bool is_index_list = has_faces && (p.name == "vertex_indices" || p.name == "vertex_index");
+        // assimp's triangulation aborts (ai_assert) on faces of 0-2 corners: refuse them.
+        if (is_index_list && e.name == "face" && n < 3)
+          fail_file(path, "face " + std::to_string(i) + " has " + std::to_string(static_cast<long long>(n)) +
+                              " vertices (a face needs at least 3)");
         for (long long k = 0; k < static_cast<long long>(n); ++k) {
           const double v = values.read(p.type);
           if (is_index_list && (v < min_index || v >= static_cast<double>(vertices)))

@@ -73,7 +73,7 @@ std::vector<BadInput> cases() {
       {"garbage_glb", "magic", [](auto d) { return file(d, "g.glb", garbage(3000)); }},
       {"garbage_gltf", "JSON", [](auto d) { return file(d, "g.gltf", garbage(3000)); }},
       {"truncated_off", "truncated", [](auto d) { const auto s = test::cube_off(); return file(d, "t.off", s.substr(0, s.size() * 2 / 3)); }},
-      {"truncated_ply", "bytes", [](auto d) { const auto s = test::cube_ply_binary(false); return file(d, "t.ply", s.substr(0, s.size() - 30)); }},
+      {"truncated_ply", "truncated", [](auto d) { const auto s = test::cube_ply_binary(false); return file(d, "t.ply", s.substr(0, s.size() - 30)); }},
       {"truncated_stl", "claims", [](auto d) { const auto s = test::cube_stl_binary(); return file(d, "t.stl", s.substr(0, s.size() - 7)); }},
       {"truncated_glb", "truncated", [](auto d) { const auto s = good_glb(d); return file(d, "t.glb", s.substr(0, s.size() / 2)); }},
       {"nan_obj", "NaN", [](auto d) { return file(d, "n.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n"); }},

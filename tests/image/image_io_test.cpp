@@ -112,6 +112,8 @@ TEST(ImageIo, BadFilesAreErrorsNamingTheFile) {
   write_bytes(empty, "");
   write_bytes(garbage, "this is not an image at all, just some text");
   write_bytes(huge, png_header(20000, 100));
+  const auto absurd = dir / "absurd.png";  // so large that stb's own header check gives up
+  write_bytes(absurd, png_header(100000, 100000));
   write_bytes(zero, png_header(0, 16));
   {
     Image img(32, 32, 3, 0.5f);
@@ -124,6 +126,7 @@ TEST(ImageIo, BadFilesAreErrorsNamingTheFile) {
     EXPECT_NE(e.find(p.string()), std::string::npos) << p << ": " << e;
   }
   EXPECT_NE(error_of([&] { load_image(huge.string()); }).find("exceed"), std::string::npos);
+  EXPECT_NE(error_of([&] { load_image(absurd.string()); }).find("exceed"), std::string::npos);
   EXPECT_NE(error_of([&] { load_image(empty.string()); }).find("empty"), std::string::npos);
 }
 

@@ -32,7 +32,11 @@ for target in "${targets[@]}"; do
   fi
   echo "fuzz.sh: running $target for ${seconds}s"
   # -rss_limit_mb: assimp may legitimately allocate for large valid inputs; -timeout: a hang.
-  if ! "$build/fuzz/$target" "$corpus" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+  # Leak checking is off for the mesh loader only: assimp 5.2 leaks a few KB on some of its own
+  # error paths (e.g. malformed ascii STL), which is not a safety problem and not our code.
+  leaks=1
+  if [ "$target" = mesh_loader_fuzz ]; then leaks=0; fi
+  if ! "$build/fuzz/$target" "$corpus" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -detect_leaks=$leaks \
       -max_len=65536 -artifact_prefix="$build/artifacts/$target-" -print_final_stats=1 2>"$build/$target.log"; then
     echo "fuzz.sh: $target FAILED (log: $build/$target.log, reproducer in $build/artifacts/)" >&2
     tail -40 "$build/$target.log" >&2

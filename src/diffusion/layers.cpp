@@ -75,7 +75,10 @@ void init_random_weights(torch::nn::Module& root, std::uint64_t seed) {
     tmp.uniform_(-bound, bound, gen);
     t.copy_(tmp);
   };
-  for (const auto& m : root.modules(/*include_self=*/true)) {
+  // include_self=false: modules() cannot return a root that does not live in a shared_ptr.
+  std::vector<torch::nn::Module*> all{&root};
+  for (const auto& m : root.modules(/*include_self=*/false)) all.push_back(m.get());
+  for (torch::nn::Module* m : all) {
     if (auto* c = m->as<Conv2dImpl>()) {
       const double fan_in = double(c->weight.size(1) * c->weight.size(2) * c->weight.size(3));
       uniform(c->weight, 1.0 / std::sqrt(fan_in));

@@ -213,6 +213,8 @@ std::string off_without_comments(const std::vector<std::uint8_t>& bytes) {
     const char c = static_cast<char>(b);
     if (c == '\n') {
       in_comment = false;
+      // Trailing blanks too: assimp reads them as one more (empty) number.
+      while (!out.empty() && (out.back() == ' ' || out.back() == '\t')) out.pop_back();
       if (!out.empty() && out.back() != '\n') out.push_back('\n');  // drops blank lines too
       continue;
     }

@@ -134,7 +134,8 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
 
   // 1. Render: the raw colour (sentinel kept, for the trimap), the colour with unpainted
   //    texels as the mean (the diffusion input, from the second view on), the meta-texture.
-  const RasterFrame frame = rasterize(mesh_, orbit_camera(view, config_.camera, size));
+  rasterize_into(mesh_, orbit_camera(view, config_.camera, size), frame_);
+  const RasterFrame& frame = frame_;
   require_object_in_frame(frame, "view " + std::to_string(v + 1));
   const Image background = background_for(size);
   const Image rgb_raw = render_over(frame, state.texture, background);

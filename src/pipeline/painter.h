@@ -14,6 +14,7 @@
 #include "image/mask.h"
 #include "paint/projection.h"
 #include "paint/trimap.h"
+#include "render/raster_frame.h"
 
 namespace texture {
 
@@ -104,6 +105,7 @@ class Painter {
   PaintMode mode_;
   ViewGenerator& generator_;
   PainterOptions options_;
+  RasterFrame frame_;  // reused across views: saves allocating ~50 MB per 1200^2 view
 };
 
 // Texels that hold a painted colour (L1 distance to the sentinel >= trimap.sentinel_l1).

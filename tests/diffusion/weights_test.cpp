@@ -71,8 +71,8 @@ TEST(Weights, LoadsExactMatchAndConvertsToTheComputeDtype) {
   EXPECT_FLOAT_EQ(m.proj->weight[1][2].item<float>(), 3.5f);  // 1 + 0.5 * 5, exact in bf16
   EXPECT_FLOAT_EQ(m.norm->bias[1].item<float>(), 3.5f);
   const auto s = model_size(m);
-  EXPECT_EQ(s.parameters, 10);
-  EXPECT_EQ(s.bytes, 20);
+  EXPECT_EQ(s.parameters, 12);  // 6 + 2 (linear) + 2 + 2 (norm)
+  EXPECT_EQ(s.bytes, 24);       // bf16
 }
 
 TEST(Weights, Float16FileIntoFloat32) {

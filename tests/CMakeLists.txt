@@ -22,7 +22,10 @@ function(texture_tests layer)
   if(NOT layer MATCHES "^(core|image|geometry)$")
     target_link_libraries(texture_${layer}_tests PRIVATE texture_io)  # tests load meshes / fixtures
   endif()
-  add_dependencies(texture_${layer}_tests texture)
+  # Layers above io have tests that run the CLI; the bottom layers' tests never need it.
+  if(NOT layer MATCHES "^(core|image|geometry)$")
+    add_dependencies(texture_${layer}_tests texture)
+  endif()
   gtest_discover_tests(texture_${layer}_tests DISCOVERY_TIMEOUT 120
                        PROPERTIES TIMEOUT 900 LABELS ${layer})
 endfunction()

@@ -203,23 +203,46 @@ struct SceneFlattener {
   }
 };
 
-// Assimp's OFF reader does not skip comments ('#' to the end of a line, common in CGAL's
-// files); it reads this cleaned copy from memory instead (an OFF never references other files).
-std::string off_without_comments(const std::vector<std::uint8_t>& bytes) {
-  std::string out;
-  out.reserve(bytes.size());
-  bool in_comment = false;
-  for (const std::uint8_t b : bytes) {
-    const char c = static_cast<char>(b);
-    if (c == '\n') {
-      in_comment = false;
-      // Trailing blanks too: assimp reads them as one more (empty) number.
-      while (!out.empty() && (out.back() == ' ' || out.back() == '\t')) out.pop_back();
-      if (!out.empty() && out.back() != '\n') out.push_back('\n');  // drops blank lines too
-      continue;
+// Assimp's OFF reader does not skip comments ('#' to the end of a line, common in CGAL's files)
+// and misreads colour variants (COFF with RGB instead of RGBA). It reads this plain copy from
+// memory instead: "OFF", the counts, x y z per vertex, "n i0 .. in-1" per face (colours are not
+// used). The structure was checked by prevalidate_off, so every line has its tokens.
+std::string off_for_assimp(const std::vector<std::uint8_t>& bytes) {
+  std::vector<std::vector<std::string>> lines;
+  std::string line;
+  auto flush = [&] {
+    const size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::vector<std::string> tokens;
+    size_t i = 0;
+    while (i < line.size()) {
+      while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+      const size_t start = i;
+      while (i < line.size() && !std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+      if (i > start) tokens.push_back(line.substr(start, i - start));
     }
-    if (c == '#') in_comment = true;
-    if (!in_comment && c != '\r') out.push_back(c);
+    if (!tokens.empty()) lines.push_back(std::move(tokens));
+    line.clear();
+  };
+  for (const std::uint8_t b : bytes) {
+    if (b == '\n') flush();
+    else line.push_back(static_cast<char>(b));
+  }
+  flush();
+  std::vector<std::string> header = lines.at(0);
+  size_t next = 1;
+  header.erase(header.begin());  // the magic word
+  if (header.empty()) header = lines.at(next++);
+  const long long nv = std::stoll(header.at(0)), nf = std::stoll(header.at(1));
+  std::string out = "OFF\n" + header[0] + " " + header[1] + " 0\n";
+  for (long long v = 0; v < nv; ++v, ++next) {
+    const auto& t = lines.at(next);
+    out += t.at(0) + " " + t.at(1) + " " + t.at(2) + "\n";
+  }
+  for (long long f = 0; f < nf; ++f, ++next) {
+    const auto& t = lines.at(next);
+    const long long n = std::stoll(t.at(0));
+    for (long long k = 0; k <= n; ++k) out += t.at(k) + (k == n ? "\n" : " ");
   }
   return out;
 }
@@ -243,7 +266,7 @@ Mesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   const unsigned flags = aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
   const aiScene* scene = nullptr;
   if (ext == ".off") {
-    const std::string clean = off_without_comments(bytes);
+    const std::string clean = off_for_assimp(bytes);
     scene = importer.ReadFileFromMemory(clean.data(), clean.size(), flags, "off");
   } else {
     scene = importer.ReadFile(path, flags);

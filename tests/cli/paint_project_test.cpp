@@ -90,7 +90,7 @@ TEST(ProjectCli, ProjectsRendersBackOntoTheAtlas) {
   }
   // Three views only, and the 5-pixel silhouette band is never in the loss (it is filled by
   // padding), so this is a sanity bound, not the round-trip test (tests/paint): about 29 dB
-  // here, while the unpainted atlas (the sentinel colour) scores under 10 dB.
+  // here, while the unpainted atlas (the sentinel colour) would score about 9 dB.
   const double psnr = 10 * std::log10(n / se);
   EXPECT_GT(psnr, 25.0);
 }

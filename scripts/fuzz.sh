@@ -36,7 +36,7 @@ for target in "${targets[@]}"; do
   # error paths (e.g. malformed ascii STL), which is not a safety problem and not our code.
   leaks=1
   if [ "$target" = mesh_loader_fuzz ]; then leaks=0; fi
-  if ! "$build/fuzz/$target" "$corpus" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -detect_leaks=$leaks \
+  if ! ASAN_OPTIONS="detect_leaks=$leaks" "$build/fuzz/$target" "$corpus" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -detect_leaks=$leaks \
       -max_len=65536 -artifact_prefix="$build/artifacts/$target-" -print_final_stats=1 2>"$build/$target.log"; then
     echo "fuzz.sh: $target FAILED (log: $build/$target.log, reproducer in $build/artifacts/)" >&2
     tail -40 "$build/$target.log" >&2

@@ -6,10 +6,10 @@
 #include "image/ops.h"
 #include "paint/checkerboard.h"
 #include "paint/crop.h"
+#include "paint/texel_taps.h"
 #include "render/camera.h"
 #include "render/rasterizer.h"
 #include "render/texture_padding.h"
-#include "render/texture_sampling.h"
 
 namespace texture {
 namespace {
@@ -38,17 +38,6 @@ Image with_unpainted_as_mean(const Image& texture, const TrimapConfig& cfg) {
       for (int c = 0; c < 3; ++c) out.data[i * 3 + c] = static_cast<float>(sum[c] / n);
   return out;
 }
-
-// Colour render with the background image (or colour) wherever the mask is 0.
-Image render_over(const RasterFrame& frame, const Image& texture, const Image& background) {
-  const float black[3] = {0.f, 0.f, 0.f};
-  Image out = render_color(frame, texture, black);
-  for (size_t i = 0; i < frame.pixels(); ++i)
-    if (!frame.mask[i])
-      for (int c = 0; c < 3; ++c) out.data[i * 3 + c] = background.data[i * 3 + c];
-  return out;
-}
-
 
 }  // namespace
 
@@ -138,9 +127,11 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
   const RasterFrame& frame = frame_;
   require_object_in_frame(frame, "view " + std::to_string(v + 1));
   const Image background = background_for(size);
-  const Image rgb_raw = render_over(frame, state.texture, background);
-  const Image rgb = v > 0 ? render_over(frame, with_unpainted_as_mean(state.texture, config_.trimap), background) : rgb_raw;
-  const Image meta_render = render_texture_values(frame, state.meta);
+  const Image rgb_raw = render_from_frame(frame, state.texture, &background, true);
+  const Image rgb = v > 0 ? render_from_frame(frame, with_unpainted_as_mean(state.texture, config_.trimap), &background, true) : rgb_raw;
+  // The z cache comes from the same arithmetic as the projection's own render, so residuals
+  // where the old cache wins are exactly zero (the reference's Adam relies on it).
+  const Image meta_render = render_from_frame(frame, state.meta, nullptr, false);
 
   // 2. Trimap.
   TrimapInputs inputs = trimap_inputs_from_render(frame, rgb_raw, meta_render);

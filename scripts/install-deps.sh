@@ -14,6 +14,7 @@ packages=(
   nlohmann-json3-dev    # configs, glTF JSON, safetensors headers
   libcli11-dev          # command line
   libyaml-cpp-dev       # YAML configs
+  libicu-dev            # Unicode classes / NFC for the CLIP tokenizer
   zlib1g-dev            # gzip (OpenAI CLIP vocabulary), used through assimp's zlib too
   libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
   clang libclang-rt-14-dev  # libFuzzer targets

@@ -1,21 +1,19 @@
-// `texture demo`: the quick start's main job on the bundled example (examples/vase.obj).
-// For now: load it, keep its UVs (or unwrap when a mesh has none), export OBJ+MTL+PNG and GLB.
-// Later issues insert the painting step between loading and export (see run_demo).
+// `texture demo`: the quick start's main job: paint the bundled example (examples/vase.obj)
+// end to end, with the real SD2 weights when the Hugging Face cache has them, else with tiny
+// random-weight models made on the spot (and it says so).
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <filesystem>
-#include <system_error>
-#include <unistd.h>
 
-#include "atlas/unwrap.h"
 #include "cli/registry.h"
 #include "core/error.h"
+#include "core/interrupt.h"
 #include "core/method_config.h"
-#include "geometry/topology.h"
-#include "io/glb_export.h"
-#include "io/mesh_io.h"
-#include "io/obj_export.h"
+#include "diffusion/model_folder.h"
+#include "diffusion/tiny_model.h"
+#include "pipeline/diffusion_generator.h"
+#include "pipeline/paint_run.h"
 
 namespace fs = std::filesystem;
 
@@ -51,52 +49,87 @@ fs::path find_example() {
 struct DemoArgs {
   std::string out_dir = "demo-out";
   std::string mesh;  // empty: the bundled example
+  std::string prompt = "a ceramic vase with blue floral patterns";
+  bool tiny = false;  // use tiny models even when real weights are present
 };
 
+constexpr const char* kDepthRepo = "stabilityai/stable-diffusion-2-depth";
+constexpr const char* kInpaintRepo = "stabilityai/stable-diffusion-2-inpainting";
+
+bool real_weights_present() {
+  try {
+    diffusion::resolve_model_location(kDepthRepo);
+    diffusion::resolve_model_location(kInpaintRepo);
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
 void run_demo(const DemoArgs& args) {
+  install_interrupt_handler();
   const std::string path = args.mesh.empty() ? find_example().string() : args.mesh;
-  std::printf("demo: loading %s\n", path.c_str());
-  Mesh mesh = load_mesh(path);
-  const MeshStats stats = compute_mesh_stats(mesh);
-  std::printf("demo: %zu vertices, %zu faces, %zu connected components\n", stats.vertices, stats.faces,
-              stats.connected_components);
-  const MethodConfig config;
-  if (!mesh.has_uvs()) {
-    std::printf("demo: no UVs, unwrapping\n");
-    const UnwrapStats u = unwrap(mesh);
-    std::printf("demo: %d charts, utilization %.3f\n", u.charts, u.utilization);
-  } else {
-    std::printf("demo: keeping the mesh's UVs\n");
-  }
-
-  // The atlas to export: the mesh's own texture, else the unpainted atlas (the method's
-  // sentinel colour, METHOD.md section 2). The painting step will replace this.
-  Image atlas;
-  for (const auto& m : mesh.materials)
-    if (!m.diffuse_texture.empty() && atlas.empty()) atlas = m.diffuse_texture;
-  if (atlas.empty()) {
-    const int size = config.atlas.texture_size;
-    atlas = Image(size, size, 3);
-    for (int y = 0; y < size; ++y)
-      for (int x = 0; x < size; ++x)
-        for (int c = 0; c < 3; ++c) atlas.at(x, y, c) = config.trimap.default_color[c];
-  }
-
   const fs::path dir(args.out_dir);
-  const std::string stem = fs::path(path).stem().string();
-  const std::string obj = (dir / (stem + ".obj")).string();
-  const std::string glb = (dir / (stem + ".glb")).string();
-  save_obj(obj, mesh, &atlas);
-  std::printf("demo: wrote %s, %s, %s\n", obj.c_str(), obj_mtl_path(obj).c_str(), obj_texture_path(obj).c_str());
-  save_glb(glb, mesh, &atlas);
-  std::printf("demo: wrote %s\n", glb.c_str());
+  std::printf("demo: painting %s\n", path.c_str());
+
+  MethodConfig config;
+  config.guide.prompt = args.prompt;
+  DiffusionModelPaths models{kDepthRepo, kInpaintRepo};
+  if (args.tiny || !real_weights_present()) {
+    // No real weights on this machine (they are never downloaded at run time): paint with tiny
+    // random-weight models in the exact diffusers layout. The pipeline runs end to end, but
+    // random weights paint noise-like textures.
+    std::printf("demo: no Stable Diffusion 2 weights found in the Hugging Face cache (%s):\n"
+                "demo: painting with TINY RANDOM-WEIGHT models, so the texture will look like noise.\n"
+                "demo: docs/MODELS.md says how to get the real weights.\n",
+                diffusion::hf_hub_cache_dir().c_str());
+    const fs::path tiny = dir / "tiny-models";
+    for (const auto& [kind, name] : {std::pair{diffusion::ModelKind::Depth, "depth"},
+                                     std::pair{diffusion::ModelKind::Inpaint, "inpaint"}}) {
+      if (fs::exists(tiny / name / "model_index.json")) continue;
+      diffusion::MakeModelOptions o;
+      o.kind = kind;
+      o.seed = kind == diffusion::ModelKind::Depth ? 0 : 1;
+      diffusion::make_random_model((tiny / name).string(), o);
+    }
+    models = {(tiny / "depth").string(), (tiny / "inpaint").string()};
+    // Sizes that keep the demo to a minute or two on a laptop CPU.
+    config.camera.render_size = 384;
+    config.crop.image_size = 256;
+    config.atlas.texture_size = 512;
+    config.guide.num_inference_steps = 20;
+  } else {
+    std::printf("demo: using the real Stable Diffusion 2 weights from the Hugging Face cache\n");
+  }
+
+  const bool resume = fs::exists(dir / "checkpoint.safetensors");
+  if (resume) {
+    config = load_method_config((dir / "config.json").string());
+    std::printf("demo: continuing the run in %s\n", dir.c_str());
+  }
+  const PreparedMesh mesh = prepare_mesh(path, MeshLoadOptions{}, config);
+  std::printf("demo: %zu vertices, %zu faces, %s\n", mesh.mesh.positions.size(), mesh.mesh.faces.size(),
+              mesh.unwrapped ? "unwrapped (the mesh had no UVs)" : "keeping the mesh's UVs");
+  DiffusionViewGenerator generator(config, models);
+  std::printf("%s", generator.describe().c_str());
+  PaintJob job;
+  job.run_dir = dir;
+  job.resume = resume;
+  job.mode = parse_paint_mode(config.guide.mode);
+  const PaintOutcome outcome = run_paint_job(mesh, config, job, generator);
+  if (!outcome.complete) return;
+  std::printf("demo: painted %d view(s) in %.1f s\n", outcome.views_painted, outcome.seconds);
+  std::printf("demo: wrote %s (+ mesh.mtl, texture.png), %s, %s, and views/NN/*.png\n",
+              (dir / "mesh.obj").c_str(), (dir / "mesh.glb").c_str(), (dir / "turntable.png").c_str());
 }
 
 void setup_demo(CLI::App& app) {
   auto args = std::make_shared<DemoArgs>();
-  auto* cmd = app.add_subcommand("demo", "Run the main job on the bundled example mesh and export OBJ and GLB");
+  auto* cmd = app.add_subcommand("demo", "Paint the bundled example mesh end to end (tiny random-weight models when no real weights are present)");
   cmd->add_option("-o,--output", args->out_dir, "Output directory (default: demo-out)");
   cmd->add_option("--mesh", args->mesh, "Use this mesh instead of the bundled example");
+  cmd->add_option("--prompt", args->prompt, "Prompt")->capture_default_str();
+  cmd->add_flag("--tiny", args->tiny, "Use tiny random-weight models even when real weights are present");
   cmd->callback([args] { run_demo(*args); });
 }
 

@@ -25,8 +25,10 @@ struct AttentionTiling {
 };
 
 // q [B, Nq, H*D], k / v [B, Nk, H*D] -> [B, Nq, H*D]; softmax(scale * q k^T) v per head.
-// `upcast_softmax`: scores and softmax in float32 even for bf16/fp16 inputs (always true in
-// the tiled path, which accumulates in float32 anyway).
+// `upcast_softmax` (reference path): scores and softmax in float32 even for bf16/fp16 inputs.
+// The tiled path ignores it: its GEMMs accumulate in float32 (oneDNN) but return scores in the
+// input dtype, and the softmax accumulates in float32 internally; for float32 inputs the two
+// paths agree to rounding (tests/diffusion/attention_test.cpp).
 torch::Tensor attention_reference(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                                   std::int64_t heads, double scale, bool upcast_softmax);
 torch::Tensor attention_tiled(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,

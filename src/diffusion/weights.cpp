@@ -1,5 +1,8 @@
 #include "diffusion/weights.h"
 
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -44,6 +47,18 @@ torch::Tensor borrow(const TensorView& v, const std::string& where) {
   return at::from_blob(const_cast<std::uint8_t*>(v.data), v.shape, at::TensorOptions().dtype(torch_dtype(v.dtype, where)));
 }
 
+// Gives the mapped file pages of a tensor that has been copied back to the kernel, so that
+// loading a 1.7 GB UNet does not hold the file's pages and the converted copy at once (peak
+// RSS with both UNets, VAE and text encoder). Only whole pages inside the tensor; the mapping
+// is read-only and private, so dropped pages would just be read again from the file.
+void release_pages(const TensorView& v) {
+  static const std::uintptr_t page = static_cast<std::uintptr_t>(sysconf(_SC_PAGESIZE));
+  const auto begin = reinterpret_cast<std::uintptr_t>(v.data);
+  const std::uintptr_t first = (begin + page - 1) / page * page;
+  const std::uintptr_t last = (begin + v.nbytes) / page * page;
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_DONTNEED);
+}
+
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
@@ -82,6 +97,7 @@ void load_weights(torch::nn::Module& m, const SafetensorsFile& f, c10::ScalarTyp
     }
     if (target.scalar_type() != dtype) target.set_data(at::empty(target.sizes(), target.options().dtype(dtype)));
     target.copy_(src);
+    release_pages(v);
     loaded[name] = true;
   }
   std::vector<std::string> missing;

@@ -75,13 +75,15 @@ TEST(IoCli, ConvertWritesObjAndGlbThatValidate) {
 
 TEST(IoCli, DemoExportsTheBundledExample) {
   const fs::path dir = test::temp_dir("io_cli_demo");
-  const auto r = test::run_cli("demo -o " + shell_quote(dir.string()));
+  const auto r = test::run_cli("demo --tiny -o " + shell_quote(dir.string()), 1200);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* f : {"vase.obj", "vase.mtl", "vase_texture.png", "vase.glb"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
-  const Mesh m = load_mesh((dir / "vase.glb").string());
+  EXPECT_NE(r.out.find("TINY RANDOM-WEIGHT"), std::string::npos) << "the demo must say it uses tiny models";
+  for (const char* f : {"mesh.obj", "mesh.mtl", "texture.png", "mesh.glb", "turntable.png", "views/10/atlas.png"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  const Mesh m = load_mesh((dir / "mesh.glb").string());
   EXPECT_TRUE(m.has_uvs());
   EXPECT_TRUE(m.has_texture());
-  if (validator_available()) expect_valid({dir / "vase.glb"});
+  if (validator_available()) expect_valid({dir / "mesh.glb"});
 }
 
 TEST(IoCli, InfoJsonReportsTopology) {

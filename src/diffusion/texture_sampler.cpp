@@ -62,7 +62,13 @@ TextureSamplerResult texture_img2img_step(const TextureSamplerModels& m, Schedul
     fail("texture sampler: image size " + std::to_string(S) + " must be latent size " + std::to_string(L) +
          " times the VAE factor " + std::to_string(m.vae->downsample_factor()));
   require_4d(in.image, 3, "image");
-  require_4d(in.depth, 1, "depth");
+  if (in.depth_latent.defined()) {
+    if (in.depth_latent.dim() != 4 || in.depth_latent.size(0) != 1 || in.depth_latent.size(1) != 1 ||
+        in.depth_latent.size(2) != in.latent_size || in.depth_latent.size(3) != in.latent_size)
+      fail("texture sampler: the prepared depth must be [1, 1, latent_size, latent_size]");
+  } else {
+    require_4d(in.depth, 1, "depth");
+  }
   require_4d(in.update_mask, 1, "update mask");
   if (in.check_mask.defined()) require_4d(in.check_mask, 1, "check mask");
   for (const auto* t : {&in.posterior_noise, &in.noise, &in.latents_init})
@@ -76,7 +82,8 @@ TextureSamplerResult texture_img2img_step(const TextureSamplerModels& m, Schedul
   auto& inter = out.intermediates;
 
   // Depth: bicubic to the latent size, one global min-max (TEXTure), doubled for guidance.
-  const at::Tensor depth = normalize_depth(in.depth, L, L, /*per_sample=*/false);
+  const at::Tensor depth =
+      in.depth_latent.defined() ? in.depth_latent.to(at::kFloat) : normalize_depth(in.depth, L, L, /*per_sample=*/false);
   const at::Tensor depth2 = at::cat({depth, depth});
   // The crop at the VAE size, encoded with the given posterior draw: the blend target.
   const at::Tensor image_s = at::upsample_bilinear2d(in.image.to(at::kFloat), {S, S}, /*align_corners=*/false);

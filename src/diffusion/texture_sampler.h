@@ -37,6 +37,9 @@ struct TextureSamplerInputs {
   at::Tensor text_embeddings;  // [2, seq, C]: cat([uncond(negative prompt), cond])
   at::Tensor image;            // [1, 3, h, w] crop in [0, 1]
   at::Tensor depth;            // [1, 1, h, w] crop depth (0 background, object [0.5, 1])
+  // [1, 1, L, L] depth already at the latent size and min-max normalised (paint/depth_prep.h,
+  // what the painting pipeline passes); when defined, `depth` is not used.
+  at::Tensor depth_latent;
   at::Tensor update_mask;      // [1, 1, h, w] 0/1
   at::Tensor check_mask;       // [1, 1, H, W] 0/1 checkerboard blend mask; undefined = none
   std::int64_t image_size = 0;   // VAE input side (512 for SD2)

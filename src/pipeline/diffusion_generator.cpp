@@ -19,6 +19,7 @@
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
 #include "diffusion/weights.h"
+#include "paint/depth_prep.h"
 
 namespace fs = std::filesystem;
 
@@ -172,11 +173,13 @@ Image DiffusionViewGenerator::generate(const ViewDiffusionInput& input, const st
   TextureSamplerInputs in;
   in.text_embeddings = m.embeddings_for(input.direction);
   in.image = image_tensor(input.rgb_crop);
-  in.depth = image_tensor(input.depth_crop);
+  in.latent_size = m.config.crop.image_size / m.vae->downsample_factor();
+  // The depth preparation of paint/depth_prep.h: the code the reference fixture checks.
+  const Image depth_latent = prepare_depth(input.depth_crop, static_cast<int>(in.latent_size));
+  in.depth_latent = image_tensor(depth_latent);
   in.update_mask = mask_tensor(input.update_crop);
   if (!input.checker_mask.empty()) in.check_mask = mask_tensor(input.checker_mask);
   in.image_size = m.config.crop.image_size;
-  in.latent_size = in.image_size / m.vae->downsample_factor();
   // The same seeded noise for every view (METHOD.md s4.4); the posterior draws depend on the
   // view only, so a resumed run draws exactly what an uninterrupted one would.
   const auto seed = static_cast<std::uint64_t>(m.config.guide.seed);

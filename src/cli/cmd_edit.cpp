@@ -40,10 +40,6 @@ size_t changed_texels(const Image& a, const Image& b, float threshold) {
 void run(const EditOptions& e) {
   install_interrupt_handler();
   const PaintCliOptions& o = e.paint;
-  const bool resume = !o.resume_dir.empty();
-  const fs::path run_dir = resume ? o.resume_dir : o.run_dir;
-  if (run_dir.empty()) fail("edit: give the run folder with -o RUN_DIR (or --resume RUN_DIR)");
-
   const Image atlas = load_image_rgb(e.texture);
   require_square_power_of_two(atlas, e.texture);
   Image scribble;
@@ -54,37 +50,23 @@ void run(const EditOptions& e) {
                                 " but the texture " + e.texture + " is " + std::to_string(atlas.width) + "x" +
                                 std::to_string(atlas.height));
   }
-
-  MethodConfig config = resume ? load_method_config((run_dir / "config.json").string()) : resolve_paint_config(o);
-  if (config.guide.prompt.empty()) fail("edit: --prompt is required");
-  config.atlas.texture_size = atlas.width;  // the atlas defines the texture size
-  if (!scribble.empty() && changed_texels(scribble, atlas, config.trimap.edit_change_l1) == 0) {
+  RunFolder run = resolve_run_folder(o, "edit");
+  run.config.atlas.texture_size = atlas.width;  // the atlas defines the texture size
+  if (!scribble.empty() && changed_texels(scribble, atlas, run.config.trimap.edit_change_l1) == 0) {
     std::printf("edit: %s does not differ from %s: nothing to edit\n", e.scribble.c_str(), e.texture.c_str());
     return;
   }
-  const Mesh loaded = load_mesh(o.mesh, MeshLoadOptions{o.up, false});
-  if (!loaded.has_uvs())
-    fail_file(o.mesh, "has no UVs, so " + e.texture + " cannot belong to it (export the mesh with its UVs)");
-  const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false}, config, false);
-  DiffusionViewGenerator generator(config, {o.depth_model, o.inpaint_model});
+  const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false}, run.config, UvPolicy::require);
+  DiffusionViewGenerator generator(run.config, {o.depth_model, o.inpaint_model});
   if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());
 
-  PaintJob job;
-  job.run_dir = run_dir;
-  job.resume = resume;
-  job.stop_after_views = o.stop_after;
-  job.mode = parse_paint_mode(config.guide.mode);
-  job.painter = painter_options(o, config);
+  PaintJob job = paint_job(o, run);
   job.painter.trimap_mode = scribble.empty() ? TrimapMode::initial_texture : TrimapMode::scribble_edit;
   job.initial_texture = scribble.empty() ? &atlas : &scribble;
   job.reference_texture = scribble.empty() ? nullptr : &atlas;
-  job.turntable_frames = o.turntable_frames;
-  job.save_view_images = !o.no_view_images;
-  job.quiet = o.quiet;
-  const PaintOutcome outcome = run_paint_job(mesh, config, job, generator);
-  if (!o.quiet)
-    std::fprintf(stderr, "edit: %d view(s) in %.1f s\n", outcome.views_painted, outcome.seconds);
-  if (outcome.complete) std::printf("%s\n", (run_dir / "texture.png").string().c_str());
+  const PaintOutcome outcome = run_paint_job(mesh, run.config, job, generator);
+  if (!o.quiet) std::fprintf(stderr, "edit: %d view(s) in %.1f s\n", outcome.views_painted, outcome.seconds);
+  if (outcome.complete) std::printf("%s\n", (fs::path(run.dir) / "texture.png").string().c_str());
 }
 
 void setup(CLI::App& app) {

@@ -27,28 +27,12 @@ void print_outcome(const PaintOutcome& outcome, const fs::path& run_dir, bool qu
 
 void run(const PaintCliOptions& o) {
   install_interrupt_handler();
-  const bool resume = !o.resume_dir.empty();
-  const fs::path run_dir = resume ? o.resume_dir : o.run_dir;
-  if (run_dir.empty()) fail("paint: give the run folder with -o RUN_DIR (or --resume RUN_DIR)");
-  // A resumed run continues with the config it started with, so it ends exactly as an
-  // uninterrupted one would.
-  const MethodConfig config =
-      resume ? load_method_config((run_dir / "config.json").string()) : resolve_paint_config(o);
-  if (config.guide.prompt.empty()) fail("paint: --prompt is required");
-  const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false}, config, o.unwrap);
-  DiffusionViewGenerator generator(config, {o.depth_model, o.inpaint_model});
+  const RunFolder run = resolve_run_folder(o, "paint");
+  const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false}, run.config,
+                                         o.unwrap ? UvPolicy::unwrap : UvPolicy::keep_or_unwrap);
+  DiffusionViewGenerator generator(run.config, {o.depth_model, o.inpaint_model});
   if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());
-
-  PaintJob job;
-  job.run_dir = run_dir;
-  job.resume = resume;
-  job.stop_after_views = o.stop_after;
-  job.mode = parse_paint_mode(config.guide.mode);
-  job.painter = painter_options(o, config);
-  job.turntable_frames = o.turntable_frames;
-  job.save_view_images = !o.no_view_images;
-  job.quiet = o.quiet;
-  print_outcome(run_paint_job(mesh, config, job, generator), run_dir, o.quiet);
+  print_outcome(run_paint_job(mesh, run.config, paint_job(o, run), generator), run.dir, o.quiet);
 }
 
 void setup(CLI::App& app) {

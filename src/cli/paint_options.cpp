@@ -140,4 +140,28 @@ PainterOptions painter_options(const PaintCliOptions& o, const MethodConfig& con
   return p;
 }
 
+RunFolder resolve_run_folder(const PaintCliOptions& o, const std::string& command) {
+  RunFolder run;
+  run.resume = !o.resume_dir.empty();
+  run.dir = run.resume ? o.resume_dir : o.run_dir;
+  if (run.dir.empty()) fail(command + ": give the run folder with -o RUN_DIR (or --resume RUN_DIR)");
+  run.config = run.resume ? load_method_config((std::filesystem::path(run.dir) / "config.json").string())
+                          : resolve_paint_config(o);
+  if (run.config.guide.prompt.empty()) fail(command + ": --prompt is required");
+  return run;
+}
+
+PaintJob paint_job(const PaintCliOptions& o, const RunFolder& run) {
+  PaintJob job;
+  job.run_dir = run.dir;
+  job.resume = run.resume;
+  job.stop_after_views = o.stop_after;
+  job.mode = parse_paint_mode(run.config.guide.mode);
+  job.painter = painter_options(o, run.config);
+  job.turntable_frames = o.turntable_frames;
+  job.save_view_images = !o.no_view_images;
+  job.quiet = o.quiet;
+  return job;
+}
+
 }  // namespace texture::cli

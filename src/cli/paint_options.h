@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/method_config.h"
+#include "pipeline/paint_run.h"
 #include "pipeline/painter.h"
 
 namespace CLI {
@@ -45,5 +46,16 @@ MethodConfig resolve_paint_config(const PaintCliOptions& o);
 bool parse_color(const std::string& text, std::array<float, 3>& rgb);
 std::vector<ViewSpec> parse_view_list(const std::string& text);
 PainterOptions painter_options(const PaintCliOptions& o, const MethodConfig& config);
+
+// The run folder (-o, or --resume) and the config of the run: a resumed run continues with the
+// config it started with, so it ends exactly as an uninterrupted one would.
+struct RunFolder {
+  std::string dir;
+  bool resume = false;
+  MethodConfig config;
+};
+RunFolder resolve_run_folder(const PaintCliOptions& o, const std::string& command);
+// The PaintJob the options describe (run folder, stop, mode, background, outputs).
+PaintJob paint_job(const PaintCliOptions& o, const RunFolder& run);
 
 }  // namespace texture::cli

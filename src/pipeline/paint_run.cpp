@@ -49,10 +49,12 @@ void write_outputs(const PreparedMesh& prepared, const MethodConfig& config, con
 }  // namespace
 
 PreparedMesh prepare_mesh(const std::string& path, const MeshLoadOptions& load, const MethodConfig& config,
-                          bool force_unwrap) {
+                          UvPolicy uvs) {
   PreparedMesh p;
   p.mesh = load_mesh(path, load);
-  if (!p.mesh.has_uvs() || force_unwrap) {
+  if (uvs == UvPolicy::require && !p.mesh.has_uvs())
+    fail_file(path, "has no UVs, so no texture atlas can belong to it (export the mesh with its UVs)");
+  if (!p.mesh.has_uvs() || uvs == UvPolicy::unwrap) {
     UnwrapOptions options;
     options.resolution = config.atlas.texture_size;
     options.gutter = config.atlas.gutter;

@@ -20,8 +20,13 @@ struct PreparedMesh {
   NormalizeTransform transform;
   bool unwrapped = false;
 };
+enum class UvPolicy {
+  keep_or_unwrap,  // the mesh's own UVs, else a new atlas
+  unwrap,          // always a new atlas
+  require,         // the mesh must have UVs (editing: the texture belongs to them)
+};
 PreparedMesh prepare_mesh(const std::string& path, const MeshLoadOptions& load, const MethodConfig& config,
-                          bool force_unwrap = false);
+                          UvPolicy uvs = UvPolicy::keep_or_unwrap);
 
 struct PaintJob {
   std::filesystem::path run_dir;

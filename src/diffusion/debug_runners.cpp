@@ -1,5 +1,7 @@
 #include "diffusion/debug_runners.h"
 
+#include "diffusion/case_inputs.h"
+
 #include <ATen/ATen.h>
 #include <torch/utils.h>
 
@@ -124,13 +126,7 @@ void run_depth2img_case(const Depth2ImgRunnerPaths& p, const std::string& case_p
   if (c.has("input_ids_uncond") &&
       tok.tokenize_padded(r.negative_prompt, r.tokenizer_mode, max_len) != c.file().get("input_ids_uncond").to_i64())
     fail_file(case_path, "the negative prompt does not tokenise to the case's input_ids_uncond");
-  r.image = c.tensor("image");
-  r.depth_map = c.tensor("depth_map");
-  r.posterior_noise = c.tensor("posterior_noise");
-  r.noise = c.tensor("noise");
-  r.strength = c.number("strength");
-  r.num_inference_steps = c.integer("num_inference_steps");
-  r.guidance_scale = c.number("guidance_scale");
+  read_depth2img_case(c, r);
   const auto res = run_depth2img({unet.get(), vae.get(), te.get(), &tok}, *sched, r, /*keep_intermediates=*/true);
 
   SafetensorsWriter w;
@@ -181,18 +177,7 @@ void run_img2img_step_case(const std::string& unet_dir, const std::string& inpai
   }
   auto sched = make_scheduler(sc);
 
-  TextureSamplerInputs in;
-  in.text_embeddings = c.tensor("text_embeddings");
-  in.image = c.tensor("inputs");
-  in.depth = c.tensor("depth_mask");
-  in.update_mask = c.tensor("update_mask");
-  if (c.has("check_mask")) in.check_mask = c.tensor("check_mask");
-  in.image_size = c.integer("image_size");
-  in.latent_size = c.integer("latent_size");
-  in.posterior_noise = c.tensor("posterior_noise");
-  if (c.has("masked_posterior_noise")) in.masked_posterior_noise = c.tensor("masked_posterior_noise");
-  in.noise = c.tensor("noise");
-  in.latents_init = c.tensor("latents_init");
+  const TextureSamplerInputs in = read_texture_sampler_case(c);
   const auto res = texture_img2img_step({unet.get(), inpaint ? inpaint.get() : nullptr, vae.get()}, *sched, in, o, {},
                                         /*keep_intermediates=*/true);
 
@@ -226,6 +211,32 @@ void run_img2img_step_case(const std::string& unet_dir, const std::string& inpai
     add_tensor(w, "intermediate.step_latents_sel_index", sel);
   }
   write(w, out_path);
+}
+
+void read_depth2img_case(const CaseFile& c, Depth2ImgRequest& r) {
+  r.image = c.tensor("image");
+  r.depth_map = c.tensor("depth_map");
+  r.posterior_noise = c.tensor("posterior_noise");
+  r.noise = c.tensor("noise");
+  r.strength = c.number("strength");
+  r.num_inference_steps = c.integer("num_inference_steps");
+  r.guidance_scale = c.number("guidance_scale");
+}
+
+TextureSamplerInputs read_texture_sampler_case(const CaseFile& c) {
+  TextureSamplerInputs in;
+  in.text_embeddings = c.tensor("text_embeddings");
+  in.image = c.tensor("inputs");
+  in.depth = c.tensor("depth_mask");
+  in.update_mask = c.tensor("update_mask");
+  if (c.has("check_mask")) in.check_mask = c.tensor("check_mask");
+  in.image_size = c.integer("image_size");
+  in.latent_size = c.integer("latent_size");
+  in.posterior_noise = c.tensor("posterior_noise");
+  if (c.has("masked_posterior_noise")) in.masked_posterior_noise = c.tensor("masked_posterior_noise");
+  in.noise = c.tensor("noise");
+  in.latents_init = c.tensor("latents_init");
+  return in;
 }
 
 }  // namespace texture::diffusion

@@ -1,5 +1,6 @@
 // The depth2img pipeline against pipeline_depth2img/ (strength 1 and 0.8): every output and
 // intermediate within the fixture's tolerance, the timesteps exactly; and the loop's hooks.
+#include "diffusion/case_inputs.h"
 #include "diffusion/depth2img.h"
 
 #include <ATen/ATen.h>
@@ -41,13 +42,7 @@ Models& models() {
 Depth2ImgRequest request_of(const CaseFile& c) {
   Depth2ImgRequest r;
   r.prompt = "a photo of a cat";  // the README's prompt; the ids are checked below
-  r.image = c.tensor("image");
-  r.depth_map = c.tensor("depth_map");
-  r.posterior_noise = c.tensor("posterior_noise");
-  r.noise = c.tensor("noise");
-  r.strength = c.number("strength");
-  r.num_inference_steps = c.integer("num_inference_steps");
-  r.guidance_scale = c.number("guidance_scale");
+  read_depth2img_case(c, r);
   return r;
 }
 

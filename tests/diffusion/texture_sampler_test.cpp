@@ -1,6 +1,7 @@
 // TEXTure's img2img_step (issue 9) against texture/img2img: the first view (depth UNet only)
 // and a later view (checkerboard + 9 inpainting iterations). Traces exactly; latents,
 // target_rgb and intermediates within the fixture's tolerances. 51 UNet calls at 32x32 each.
+#include "diffusion/case_inputs.h"
 #include "diffusion/texture_sampler.h"
 
 #include <ATen/ATen.h>
@@ -43,21 +44,7 @@ std::unique_ptr<Scheduler> reference_scheduler() {
   return make_scheduler(c);
 }
 
-TextureSamplerInputs inputs_of(const CaseFile& c) {
-  TextureSamplerInputs in;
-  in.text_embeddings = c.tensor("text_embeddings");
-  in.image = c.tensor("inputs");
-  in.depth = c.tensor("depth_mask");
-  in.update_mask = c.tensor("update_mask");
-  if (c.has("check_mask")) in.check_mask = c.tensor("check_mask");
-  in.image_size = c.integer("image_size");
-  in.latent_size = c.integer("latent_size");
-  in.posterior_noise = c.tensor("posterior_noise");
-  if (c.has("masked_posterior_noise")) in.masked_posterior_noise = c.tensor("masked_posterior_noise");
-  in.noise = c.tensor("noise");
-  in.latents_init = c.tensor("latents_init");
-  return in;
-}
+TextureSamplerInputs inputs_of(const CaseFile& c) { return read_texture_sampler_case(c); }
 
 void check_case(const std::string& file, int expected_inpaint_iters, int expected_check_iters) {
   torch::NoGradGuard no_grad;

@@ -5,6 +5,7 @@
 // The mesh is unwrapped once (atlas/unwrap.h) before timing.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -75,14 +76,29 @@ Scene& scene() {
 }
 
 // One painting-loop view without the diffusion: what `texture project` and `texture paint`
-// do per view around the sampler.
-void one_view(const Scene& s, const std::string& solver, benchmark::State& state) {
+// do per view around the sampler. The frame is reused across calls (rasterize_into), as the
+// painting loop does. Counters (seconds per view, averaged over the iterations): render =
+// rasterise + colour and meta renders, trimap = its inputs + calculate_trimap, mask = m_s
+// (erode, dilate, blur), taps = the taps and normal equations of both systems, solve = both
+// CG runs (for adam: the whole fit).
+struct ViewTimes {
+  double render = 0, trimap = 0, mask = 0, taps = 0, solve = 0;
+};
+
+void one_view(const Scene& s, const std::string& solver, benchmark::State& state, ViewTimes& sum) {
+  using clock = std::chrono::steady_clock;
+  const auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+  static RasterFrame frame;
   Image atlas = s.atlas, meta = s.meta;
-  const RasterFrame frame = rasterize(s.mesh, s.camera);
+  auto t = clock::now();
+  rasterize_into(s.mesh, s.camera, frame);
   const Image rgb_raw = render_from_frame(frame, atlas, &s.target, true);
   Image z_cache = render_from_frame(frame, meta, nullptr, false);
+  const double render_s = since(t);
+  t = clock::now();
   const TrimapInputs ti = trimap_inputs_from_render(frame, rgb_raw, z_cache);
   const Trimap trimap = calculate_trimap(ti, TrimapMode::generation, s.cfg.trimap);
+  const double trimap_s = since(t);
   ProjectionConfig pc = s.cfg.projection;
   pc.solver = solver;
   ProjectBackInputs pb;
@@ -91,24 +107,46 @@ void one_view(const Scene& s, const std::string& solver, benchmark::State& state
   pb.target = s.target;
   pb.update_mask = trimap.update;
   pb.z_normals = ti.z_normals;
+  t = clock::now();
   const ProjectionResult r = project_back(pb, z_cache, atlas, meta, pc);
+  const double project_s = since(t);
+  sum.render += render_s;
+  sum.trimap += trimap_s;
+  sum.mask += project_s - r.seconds;
+  sum.taps += solver == "direct" ? r.system_seconds : 0.0;
+  sum.solve += solver == "direct" ? r.cg_seconds : r.seconds;
   state.counters["loss"] = r.loss.total();
-  state.counters["solver_s"] = r.seconds;
-  state.counters["iterations"] = r.iterations;
+  state.counters["it_rgb"] = r.iterations_rgb;
+  state.counters["it_meta"] = solver == "direct" ? r.iterations_meta : r.iterations;
   benchmark::DoNotOptimize(atlas.data.data());
+}
+
+void set_times(benchmark::State& state, const ViewTimes& sum) {
+  const auto avg = benchmark::Counter::kAvgIterations;
+  state.counters["render_s"] = benchmark::Counter(sum.render, avg);
+  state.counters["trimap_s"] = benchmark::Counter(sum.trimap, avg);
+  state.counters["mask_s"] = benchmark::Counter(sum.mask, avg);
+  state.counters["taps_s"] = benchmark::Counter(sum.taps, avg);
+  state.counters["solve_s"] = benchmark::Counter(sum.solve, avg);
 }
 
 void BM_ViewDirect(benchmark::State& state) {
   const Scene& s = scene();
-  for (auto _ : state) one_view(s, "direct", state);
+  ViewTimes sum;
+  for (auto _ : state) one_view(s, "direct", state, sum);
+  set_times(state, sum);
 }
-BENCHMARK(BM_ViewDirect)->Unit(benchmark::kMillisecond)->Iterations(3);
+// CPU = the whole process's CPU time (every worker thread), so on an idle 2-core machine the
+// wall time lies between CPU / 2 and CPU.
+BENCHMARK(BM_ViewDirect)->Unit(benchmark::kMillisecond)->Iterations(5)->MeasureProcessCPUTime();
 
 void BM_ViewAdam(benchmark::State& state) {
   const Scene& s = scene();
-  for (auto _ : state) one_view(s, "adam", state);
+  ViewTimes sum;
+  for (auto _ : state) one_view(s, "adam", state, sum);
+  set_times(state, sum);
 }
-BENCHMARK(BM_ViewAdam)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_ViewAdam)->Unit(benchmark::kMillisecond)->Iterations(1)->MeasureProcessCPUTime();
 
 void BM_Rasterize(benchmark::State& state) {
   const Scene& s = scene();

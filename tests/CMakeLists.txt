@@ -11,6 +11,11 @@ target_compile_definitions(texture_test_support PUBLIC
   TEXTURE_BINARY_DIR="${CMAKE_BINARY_DIR}"
   TEXTURE_CLI="$<TARGET_FILE:texture>")
 
+# ctest runs two test processes at once on 2 cores; libgomp's default spin-wait then makes
+# every OpenMP region of the tiny networks wait for a descheduled thread (a 10-view tiny paint:
+# 140 s spinning, 15 s passive). Passive waiting is only for the tests: real runs keep the default.
+set(TEXTURE_TEST_ENV "OMP_WAIT_POLICY=PASSIVE")
+
 # One test executable per layer: tests/LAYER/*_test.cpp -> texture_LAYER_tests.
 function(texture_tests layer)
   file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cpp")
@@ -27,7 +32,7 @@ function(texture_tests layer)
     add_dependencies(texture_${layer}_tests texture)
   endif()
   gtest_discover_tests(texture_${layer}_tests DISCOVERY_TIMEOUT 120
-                       PROPERTIES TIMEOUT 900 LABELS ${layer})
+                       PROPERTIES TIMEOUT 900 LABELS ${layer} ENVIRONMENT "${TEXTURE_TEST_ENV}")
 endfunction()
 
 foreach(layer core image geometry io atlas render paint diffusion pipeline transfer)
@@ -40,5 +45,5 @@ if(cli_test_sources)
   add_executable(texture_cli_tests ${cli_test_sources})
   target_link_libraries(texture_cli_tests PRIVATE texture_transfer texture_test_support GTest::gtest_main)
   add_dependencies(texture_cli_tests texture)
-  gtest_discover_tests(texture_cli_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS cli)
+  gtest_discover_tests(texture_cli_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS cli ENVIRONMENT "${TEXTURE_TEST_ENV}")
 endif()

@@ -17,9 +17,9 @@ void setup_bench(CLI::App& app) {
   auto* cmd = app.add_subcommand("bench", "Measure the networks: seconds per call, GFLOP/s, peak RSS");
   cmd->add_option("what", o->what,
                   "unet (CFG batch 2, 64x64 latent, 77 tokens) | vae-encode | vae-decode | text-encoder | attention | "
-                  "load")
+                  "load | train-step (UNet forward + backward + AdamW, batch 1, fp32 master weights)")
       ->required()
-      ->check(CLI::IsMember({"unet", "vae-encode", "vae-decode", "text-encoder", "attention", "load"}));
+      ->check(CLI::IsMember({"unet", "vae-encode", "vae-decode", "text-encoder", "attention", "load", "train-step"}));
   cmd->add_option("--dtype", o->dtype, "fp32 | bf16 | fp16 | auto (bf16 on AVX-512 BF16 CPUs, fp16 on CUDA)")
       ->check(CLI::IsMember({"fp32", "bf16", "fp16", "auto"}));
   cmd->add_option("--device", o->device, "auto | cpu | cuda");
@@ -31,6 +31,8 @@ void setup_bench(CLI::App& app) {
       ->check(CLI::Range(1, 512));
   cmd->add_option("--query-block", o->query_block, "attention tiling: queries per tile (0 = automatic)");
   cmd->add_option("--key-block", o->key_block, "attention tiling: keys per step (0 = automatic)");
+  cmd->add_flag("--gradient-checkpointing", o->gradient_checkpointing, "train-step: checkpoint each UNet block");
+  cmd->add_flag("!--no-optimizer", o->optimizer, "train-step: forward + backward only (no AdamW update or state)");
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([o, json] {
     const auto r = diffusion::run_bench(*o);

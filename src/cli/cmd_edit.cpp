@@ -57,7 +57,7 @@ void run(const EditOptions& e) {
     return;
   }
   const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false}, run.config, UvPolicy::require);
-  DiffusionViewGenerator generator(run.config, {o.depth_model, o.inpaint_model});
+  DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
   if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());
 
   PaintJob job = paint_job(o, run);

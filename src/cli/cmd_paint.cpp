@@ -30,7 +30,7 @@ void run(const PaintCliOptions& o) {
   const RunFolder run = resolve_run_folder(o, "paint");
   const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false}, run.config,
                                          o.unwrap ? UvPolicy::unwrap : UvPolicy::keep_or_unwrap);
-  DiffusionViewGenerator generator(run.config, {o.depth_model, o.inpaint_model});
+  DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
   if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());
   print_outcome(run_paint_job(mesh, run.config, paint_job(o, run), generator), run.dir, o.quiet);
 }

@@ -18,6 +18,9 @@ void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_out
     cmd.add_option("-o,--output", o.run_dir, "Run folder (outputs, checkpoints)");
     cmd.add_option("--resume", o.resume_dir, "Continue the interrupted run in this folder");
   }
+  cmd.add_option("--concept", o.concept_dir,
+                 "Concept folder from `texture learn`: its tokens and fine-tuned depth UNet; write the prompt "
+                 "as \"a <D_v> photo of a <S_texture>\" (<D_v> becomes each view's direction token)");
   cmd.add_option("--prompt", o.prompt, "Text prompt (guide.prompt); the view direction is appended");
   cmd.add_option("--negative-prompt", o.negative_prompt, "Negative prompt (guide.negative_prompt)");
   cmd.add_option("--depth-model", o.depth_model, "Depth model: diffusers folder or Hugging Face repo id (cache)")
@@ -162,6 +165,10 @@ PaintJob paint_job(const PaintCliOptions& o, const RunFolder& run) {
   job.save_view_images = !o.no_view_images;
   job.quiet = o.quiet;
   return job;
+}
+
+DiffusionModelPaths diffusion_model_paths(const PaintCliOptions& o) {
+  return DiffusionModelPaths{o.depth_model, o.inpaint_model, o.concept_dir};
 }
 
 }  // namespace texture::cli

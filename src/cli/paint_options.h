@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/method_config.h"
+#include "pipeline/diffusion_generator.h"
 #include "pipeline/paint_run.h"
 #include "pipeline/painter.h"
 
@@ -24,6 +25,7 @@ struct PaintCliOptions {
   std::string config_file;
   std::string depth_model = "stabilityai/stable-diffusion-2-depth";
   std::string inpaint_model = "stabilityai/stable-diffusion-2-inpainting";
+  std::string concept_dir;  // --concept: a folder from `texture learn`
   std::string up = "y";
   std::string background;  // IMAGE path or COLOR
   std::string views;       // "AZ,POLAR,R;..." or a file with one view per line
@@ -46,6 +48,8 @@ MethodConfig resolve_paint_config(const PaintCliOptions& o);
 bool parse_color(const std::string& text, std::array<float, 3>& rgb);
 std::vector<ViewSpec> parse_view_list(const std::string& text);
 PainterOptions painter_options(const PaintCliOptions& o, const MethodConfig& config);
+// The models the generator loads: --depth-model, --inpaint-model and --concept.
+DiffusionModelPaths diffusion_model_paths(const PaintCliOptions& o);
 
 // The run folder (-o, or --resume) and the config of the run: a resumed run continues with the
 // config it started with, so it ends exactly as an uninterrupted one would.

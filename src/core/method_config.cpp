@@ -121,6 +121,19 @@ void visit(TransferConfig& c, Visit&& f) {
   f("axis_stretch", c.axis_stretch);
   f("axis_squash", c.axis_squash);
   f("augment_probability", c.augment_probability);
+  f("dataset_images_per_direction", c.dataset_images_per_direction);
+  f("dataset_radius_min", c.dataset_radius_min);
+  f("dataset_radius_max", c.dataset_radius_max);
+  f("dataset_upper_fraction", c.dataset_upper_fraction);
+  f("dataset_image_size", c.dataset_image_size);
+  f("dataset_render_size", c.dataset_render_size);
+  f("learning_rate", c.learning_rate);
+  f("weight_decay", c.weight_decay);
+  f("max_grad_norm", c.max_grad_norm);
+  f("train_batch_size", c.train_batch_size);
+  f("max_train_steps", c.max_train_steps);
+  f("texture_token", c.texture_token);
+  f("init_word", c.init_word);
 }
 
 template <typename Section>

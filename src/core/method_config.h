@@ -113,6 +113,21 @@ struct TransferConfig {
   float axis_stretch = 1.6f;            // one random axis
   float axis_squash = 0.7f;             // another random axis
   float augment_probability = 0.5f;     // each augmentation, independently, per rendered image
+  // The training data set (transfer/dataset.h): random views of the (augmented) source mesh.
+  int dataset_images_per_direction = 256;  // per direction word, 6 directions
+  float dataset_radius_min = 1.0f;         // camera distance from the origin, uniform in [min, max]
+  float dataset_radius_max = 1.5f;
+  float dataset_upper_fraction = 0.7f;     // upper hemisphere (polar < 90) with this probability
+  int dataset_image_size = 512;            // the square training image (the crop, resized)
+  int dataset_render_size = 640;           // side of the render the crop is taken from
+  // Training (DreamBooth of the depth UNet + the new token rows; transfer/trainer.h).
+  float learning_rate = 5e-6f;          // AdamW, UNet and token rows alike
+  float weight_decay = 1e-2f;           // AdamW's decoupled weight decay
+  float max_grad_norm = 1.0f;           // gradient clipping over all trained parameters
+  int train_batch_size = 1;             // the paper's batch; the trainer runs batch 1
+  int max_train_steps = 10000;          // the reference's training length
+  std::string texture_token = "<S_texture>";  // the concept token S; view tokens are <front> ...
+  std::string init_word = "texture";    // the word S_texture starts from (--init-word)
 };
 
 struct MethodConfig {

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <vector>
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
@@ -17,6 +19,7 @@ namespace {
 
 std::atomic<std::int64_t> g_query_block{0};
 std::atomic<std::int64_t> g_key_block{0};
+std::atomic<bool> g_stock_softmax{false};
 
 // Measured on the 2-core AVX-512 BF16 development machine (docs/PERFORMANCE.md, bench
 // `attention`): with a whole key row per tile the score tile of 256 queries x 4096 keys is
@@ -37,6 +40,60 @@ void check_shapes(const torch::Tensor& q, const torch::Tensor& k, const torch::T
   if (k.size(0) != q.size(0) || v.size(0) != q.size(0) || k.size(1) != v.size(1) || k.size(2) != q.size(2) ||
       v.size(2) != q.size(2))
     fail("attention: q, k, v shapes do not match");
+}
+
+// ---- bf16 row softmax --------------------------------------------------------------------
+// Written here because libtorch 1.13's CPU softmax has no vectorised bfloat16 path: 1.34 ms
+// for one [256, 4096] score tile on one core, more than the two GEMMs around it together
+// (docs/PERFORMANCE.md), and Sleef, which ATen vectorises exp with, ships no headers here.
+// One row at a time through a float32 row buffer that stays in L1: max, exp and sum,
+// then the normalised probabilities rounded once to bf16, as at::softmax rounds them.
+
+// Everything is written out inside the loops (no helper calls) so that GCC vectorises them:
+// fast-math (for the max / sum reductions; the inputs are finite) on this function only, and
+// a clone per instruction set chosen at load time. exp(x) for x <= 0 (scores minus the row
+// max) to float32 rounding: Cody-Waite reduction x = n ln2 + r, |r| <= ln2/2, Cephes'
+// degree-5 polynomial for exp(r), 2^n through the exponent bits; below -87 it is ~0.
+__attribute__((target_clones("avx512f", "avx2", "default"), optimize("O3", "fast-math")))
+void softmax_rows_bf16(std::uint16_t* data, std::int64_t rows, std::int64_t cols, float* buf) {
+  for (std::int64_t i = 0; i < rows; ++i) {
+    std::uint16_t* row = data + i * cols;
+    float m = -3.0e38f;
+    for (std::int64_t j = 0; j < cols; ++j) {
+      const float v = __builtin_bit_cast(float, std::uint32_t(row[j]) << 16);  // bf16 -> float32
+      buf[j] = v;
+      m = v > m ? v : m;
+    }
+    float sum = 0;
+    for (std::int64_t j = 0; j < cols; ++j) {
+      float x = buf[j] - m;
+      x = x < -87.0f ? -87.0f : x;
+      const float n = __builtin_floorf(x * 1.44269504088896341f + 0.5f);
+      float r = x - n * 0.693359375f;
+      r = r - n * -2.12194440e-4f;
+      float p = 1.9875691500e-4f;
+      p = p * r + 1.3981999507e-3f;
+      p = p * r + 8.3334519073e-3f;
+      p = p * r + 4.1665795894e-2f;
+      p = p * r + 1.6666665459e-1f;
+      p = p * r + 5.0000001201e-1f;
+      p = p * r * r + r + 1.0f;
+      const float e = p * __builtin_bit_cast(float, (std::int32_t(n) + 127) << 23);
+      buf[j] = e;
+      sum += e;
+    }
+    const float inv = 1.0f / sum;
+    for (std::int64_t j = 0; j < cols; ++j) {  // float32 -> bf16, round to nearest even
+      const std::uint32_t u = __builtin_bit_cast(std::uint32_t, buf[j] * inv);
+      row[j] = std::uint16_t((u + 0x7FFFu + ((u >> 16) & 1u)) >> 16);
+    }
+  }
+}
+
+// In place on a contiguous [rows, cols] bf16 score tile of finite values.
+void softmax_rows_inplace(torch::Tensor& s, std::vector<float>& buf) {
+  buf.resize(std::size_t(s.size(1)));
+  softmax_rows_bf16(reinterpret_cast<std::uint16_t*>(s.data_ptr<at::BFloat16>()), s.size(0), s.size(1), buf.data());
 }
 
 // [B, N, H*D] -> [B*H, N, D], diffusers' head_to_batch_dim.
@@ -72,11 +129,20 @@ torch::Tensor attention_tiled(const torch::Tensor& q, const torch::Tensor& k, co
   const std::int64_t qb = std::max<std::int64_t>(1, tiling.query_block > 0 ? tiling.query_block : kDefaultQueryBlock);
   const std::int64_t kb = std::max<std::int64_t>(1, tiling.key_block > 0 ? tiling.key_block : kDefaultKeyBlock);
 
-  // The scale goes into q once (in float32, then rounded to the compute dtype once), so the
-  // tiles need no extra pass over the scores.
-  auto qs = dtype == at::kFloat || dtype == at::kDouble ? q * scale : (q.to(at::kFloat) * scale).to(dtype);
+  // The scale goes into q once, in the same pass that makes q head-major (the product is
+  // formed in float32 and rounded to the compute dtype once), so the tiles need no extra pass
+  // over the scores.
+  // The fused pass holds the scale in the compute dtype, so it is taken only where that is
+  // exact (SD2's 1/sqrt(64)); otherwise the product goes through float32 first.
+  const auto scale_t = at::scalar_tensor(scale, at::kDouble);
+  const bool exact_scale = scale_t.to(dtype).item<double>() == scale;
+  const auto q_heads = q.reshape({B, Nq, heads, D}).permute({0, 2, 1, 3});
+  auto qh = at::empty({B, heads, Nq, D}, q.options());  // [B, H, Nq, D]
+  if (exact_scale)
+    at::mul_out(qh, q_heads, scale_t);
+  else
+    qh.copy_(q_heads.to(at::kFloat) * scale);
   // Per-head contiguous operands so every product below is a plain 2-D GEMM (oneDNN for bf16).
-  auto qh = qs.view({B, Nq, heads, D}).permute({0, 2, 1, 3}).contiguous();  // [B, H, Nq, D]
   auto kt = k.reshape({B, Nk, heads, D}).permute({0, 2, 3, 1}).contiguous();  // [B, H, D, Nk]
   auto vh = v.reshape({B, Nk, heads, D}).permute({0, 2, 1, 3}).contiguous();  // [B, H, Nk, D]
   auto out = at::empty({B, Nq, heads, D}, q.options());
@@ -85,7 +151,13 @@ torch::Tensor attention_tiled(const torch::Tensor& q, const torch::Tensor& k, co
   const std::int64_t tasks = B * heads * q_tiles;
   // One tile per task; the ATen ops inside run single-threaded (nested parallel regions are
   // serial), so the two cores work on independent tiles with no synchronisation per op.
-  at::parallel_for(0, tasks, 1, [&](std::int64_t begin, std::int64_t end) {
+  // Not for float32: its GEMMs go to OpenBLAS (pthreads build on Debian), whose own thread
+  // pool serialises callers from several threads, so there the tiles run one after the other
+  // and each GEMM and softmax uses every core itself.
+  const std::int64_t grain = dtype == at::kFloat || dtype == at::kDouble ? tasks : 1;
+  const bool own_softmax = dtype == at::kBFloat16 && q.device().is_cpu() && !tiling.stock_softmax;
+  at::parallel_for(0, tasks, grain, [&](std::int64_t begin, std::int64_t end) {
+    std::vector<float> row_buffer;
     for (std::int64_t task = begin; task < end; ++task) {
       const std::int64_t b = task / (heads * q_tiles);
       const std::int64_t h = (task / q_tiles) % heads;
@@ -97,7 +169,11 @@ torch::Tensor attention_tiled(const torch::Tensor& q, const torch::Tensor& k, co
       torch::Tensor o;
       if (kb >= Nk) {
         // One exact pass: softmax over the whole key row of this tile (float32 internally).
-        auto p = at::softmax(at::mm(q_tile, k_head), -1);
+        auto p = at::mm(q_tile, k_head);
+        if (own_softmax && p.is_contiguous())
+          softmax_rows_inplace(p, row_buffer);
+        else
+          p = at::softmax(p, -1);
         o = at::mm(p, v_head);
       } else {
         // Online softmax over key blocks: running row max m, row sum l, float32 accumulator.
@@ -134,9 +210,10 @@ torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const to
 void set_attention_tiling(AttentionTiling tiling) {
   g_query_block = tiling.query_block;
   g_key_block = tiling.key_block;
+  g_stock_softmax = tiling.stock_softmax;
 }
 
-AttentionTiling attention_tiling() { return {g_query_block.load(), g_key_block.load()}; }
+AttentionTiling attention_tiling() { return {g_query_block.load(), g_key_block.load(), g_stock_softmax.load()}; }
 
 AttentionImpl::AttentionImpl(const AttentionOptions& o) : opt_(o) {
   if (opt_.dim_head <= 0) opt_.dim_head = opt_.query_dim / std::max<std::int64_t>(1, opt_.heads);

@@ -22,6 +22,9 @@ namespace texture::diffusion {
 struct AttentionTiling {
   std::int64_t query_block = 0;  // queries per tile; 0 = automatic (measured defaults)
   std::int64_t key_block = 0;    // keys per inner step; 0 = automatic; >= Nk = one pass
+  // bf16 one-pass tiles: at::softmax instead of the vectorised row softmax of attention.cpp
+  // (for the tests and the bench that compare the two).
+  bool stock_softmax = false;
 };
 
 // q [B, Nq, H*D], k / v [B, Nk, H*D] -> [B, Nq, H*D]; softmax(scale * q k^T) v per head.

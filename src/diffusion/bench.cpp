@@ -10,9 +10,14 @@
 #include <ATen/ATen.h>
 #include <nlohmann/json.hpp>
 #include <torch/utils.h>
+#include <ATen/autocast_mode.h>
+#include <torch/types.h>
+#include <torch/nn/utils/clip_grad.h>
+#include <torch/optim/adamw.h>
 
 #include "core/error.h"
 #include "diffusion/attention.h"
+#include "diffusion/autocast_kernels.h"
 #include "diffusion/clip_text.h"
 #include "diffusion/runtime.h"
 #include "diffusion/tiny_model.h"
@@ -113,6 +118,59 @@ BenchReport run_bench(const BenchOptions& o) {
     auto t = at::full({1}, 500, at::TensorOptions().dtype(at::kLong));
     r.rows.push_back(time_calls("unet " + tag + " B2 " + std::to_string(L) + "x" + std::to_string(L) + " seq77", o,
                                 [&] { unet->forward(sample, t, ehs); }));
+  } else if (o.what == "train-step") {
+    // One step of texture-transfer training (transfer/trainer.h) minus the frozen parts:
+    // UNet forward + backward at batch 1 with float32 master weights (dtype bf16 / fp16 =
+    // autocast, as the trainer does), gradient clipping and the AdamW update. The VAE encode
+    // (no grad) and the 2-layer-deep part of the text encoder the token rows need are left
+    // out; `texture bench vae-encode` / `text-encoder` time them.
+    at::AutoGradMode grad(true);
+    ensure_autocast_kernels();
+    UNet2DConditionModel unet{nullptr};
+    if (!dir.empty())
+      unet = load_unet(dir + "/unet", at::kFloat, device);
+    else
+      unet = random_unet(random_unet_config(ModelKind::Depth, o.full_size), at::kFloat, 0);
+    if (!device.is_cpu()) unet->to(device);
+    unet->train();
+    unet->set_gradient_checkpointing(o.gradient_checkpointing);
+    torch::optim::AdamW optimizer(unet->parameters(), torch::optim::AdamWOptions(5e-6).weight_decay(1e-2));
+    r.setup_s = seconds_since(t_setup);
+    note_model(r, *unet);
+    const auto& c = unet->config();
+    const auto L = o.latent_size;
+    const auto f32 = at::TensorOptions().dtype(at::kFloat).device(device);
+    auto sample = at::randn({1, c.in_channels, L, L}, f32);
+    auto ehs = at::randn({1, 77, c.cross_attention_dim}, f32).requires_grad_(true);
+    auto target = at::randn({1, c.out_channels, L, L}, f32);
+    auto t = at::full({1}, 500, at::TensorOptions().dtype(at::kLong));
+    const bool autocast = dtype != at::kFloat;
+    const std::string label = "train-step " + r.dtype + (autocast ? " autocast " : " ") + size_label(o) + " B1 " +
+                              std::to_string(L) + "x" + std::to_string(L) +
+                              (o.gradient_checkpointing ? " checkpointed" : "") + (o.optimizer ? " +AdamW" : " fwd+bwd");
+    r.rows.push_back(time_calls(label, o, [&] {
+      optimizer.zero_grad();
+      {
+        if (autocast) {
+          if (device.is_cpu()) {
+            at::autocast::set_autocast_cpu_dtype(dtype);
+            at::autocast::set_cpu_enabled(true);
+          } else {
+            at::autocast::set_autocast_gpu_dtype(dtype);
+            at::autocast::set_enabled(true);
+          }
+        }
+        auto loss = at::mse_loss(unet->forward(sample, t, ehs).to(at::kFloat), target);
+        at::autocast::set_cpu_enabled(false);
+        at::autocast::set_enabled(false);
+        at::autocast::clear_cache();
+        loss.backward();
+      }
+      if (o.optimizer) {
+        torch::nn::utils::clip_grad_norm_(unet->parameters(), 1.0);
+        optimizer.step();
+      }
+    }));
   } else if (o.what == "vae-encode" || o.what == "vae-decode") {
     AutoencoderKL vae{nullptr};
     if (!dir.empty())
@@ -159,11 +217,11 @@ BenchReport run_bench(const BenchOptions& o) {
     if (o.query_block > 0 || o.key_block > 0)
       tilings.push_back({o.query_block, o.key_block});
     else
-      tilings = {{64, N}, {128, N}, {256, N}, {512, N}, {256, 1024}, {256, 2048}, {128, 1024}};
+      tilings = {{64, N}, {128, N}, {256, N}, {512, N}, {256, N, true}, {256, 1024}, {256, 2048}, {128, 1024}};
     const std::string shape = "B2 N" + std::to_string(N) + " H" + std::to_string(heads) + " D" + std::to_string(C / heads);
     for (const auto& tl : tilings)
       r.rows.push_back(time_calls("attention tiled " + r.dtype + " " + shape + " q" + std::to_string(tl.query_block) + " k" +
-                                      std::to_string(tl.key_block),
+                                      std::to_string(tl.key_block) + (tl.stock_softmax ? " stock-softmax" : ""),
                                   o, [&] { attention_tiled(q, k, v, heads, scale, tl); }));
     r.rows.push_back(time_calls("attention reference " + r.dtype + " " + shape, o,
                                 [&] { attention_reference(q, k, v, heads, scale, false); }));
@@ -195,7 +253,7 @@ BenchReport run_bench(const BenchOptions& o) {
     r.rows.push_back(row);
   } else {
     fail("bench: unknown benchmark " + o.what +
-         " (expected unet, vae-encode, vae-decode, text-encoder, attention or load)");
+         " (expected unet, vae-encode, vae-decode, text-encoder, attention, load or train-step)");
   }
   r.peak_rss_gb = peak_rss_gb();
   return r;

@@ -10,7 +10,7 @@
 namespace texture::diffusion {
 
 struct BenchOptions {
-  std::string what;             // unet | vae-encode | vae-decode | text-encoder | attention | load
+  std::string what;             // unet | vae-encode | vae-decode | text-encoder | attention | load | train-step
   std::string dtype = "auto";   // fp32 | bf16 | fp16 | auto
   std::string device = "auto";  // auto | cpu | cuda
   bool full_size = false;       // random weights of SD2's sizes (else the tiny sizes)
@@ -21,6 +21,9 @@ struct BenchOptions {
   std::int64_t latent_size = 64;  // unet / vae-decode latent side; vae-encode uses 8x this
   std::int64_t query_block = 0;  // attention tiling (0: automatic)
   std::int64_t key_block = 0;
+  // train-step only: recompute UNet block activations in the backward (diffusion/checkpointing.h).
+  bool gradient_checkpointing = false;
+  bool optimizer = true;  // train-step: false = forward + backward only (no AdamW state)
 };
 
 struct BenchRow {

@@ -16,14 +16,19 @@ ResnetBlock2DImpl::ResnetBlock2DImpl(const ResnetOptions& o) : output_scale_fact
 }
 
 torch::Tensor ResnetBlock2DImpl::forward(const torch::Tensor& x, const torch::Tensor& temb) {
-  auto h = conv1_->forward(at::silu(norm1_->forward(x)));
+  // Without autograd the sums go in place into tensors this block just made (no new
+  // allocation, no page faults of a fresh buffer); with it, the out-of-place ops it can record.
+  const bool in_place = !at::GradMode::is_enabled();
+  auto h = conv1_->forward(norm1_->forward_silu(x));
   if (time_emb_proj_ && temb.defined()) {
-    auto t = time_emb_proj_->forward(at::silu(temb));
-    h = h + t.unsqueeze(-1).unsqueeze(-1);
+    auto t = time_emb_proj_->forward(at::silu(temb)).unsqueeze(-1).unsqueeze(-1);
+    h = in_place ? h.add_(t) : h + t;
   }
-  h = conv2_->forward(at::silu(norm2_->forward(h)));
-  auto out = (conv_shortcut_ ? conv_shortcut_->forward(x) : x) + h;
-  if (output_scale_factor_ != 1.0) out = out / output_scale_factor_;
+  h = conv2_->forward(norm2_->forward_silu(h));
+  const auto& shortcut = conv_shortcut_ ? conv_shortcut_->forward(x) : x;
+  // shortcut + h, summed in this order as diffusers does (bitwise the same either way).
+  auto out = in_place ? h.add_(shortcut) : shortcut + h;
+  if (output_scale_factor_ != 1.0) out = in_place ? out.div_(output_scale_factor_) : out / output_scale_factor_;
   return out;
 }
 

@@ -151,6 +151,19 @@ CLIPTextModelImpl::CLIPTextModelImpl(const CLIPTextConfig& c, LayerAlloc alloc) 
 
 torch::Tensor& CLIPTextModelImpl::token_embedding() { return token_embedding_->weight; }
 
+void CLIPTextModelImpl::add_token_rows(const torch::Tensor& rows) {
+  auto& w = token_embedding_->weight;
+  if (rows.dim() != 2 || rows.size(1) != w.size(1))
+    fail("CLIP text encoder: new token rows must be [n, " + std::to_string(w.size(1)) + "], got " +
+         std::to_string(rows.dim()) + "-D" + (rows.dim() == 2 ? " with " + std::to_string(rows.size(1)) + " columns" : ""));
+  if (!at::isfinite(rows).all().item<bool>()) fail("CLIP text encoder: new token rows are not finite");
+  torch::NoGradGuard no_grad;
+  // set_data keeps the registered parameter object (and any requires_grad flag) while the
+  // table grows; the rows are converted to the table's dtype and device.
+  w.set_data(at::cat({w.detach(), rows.detach().to(w.options())}, 0));
+  config_.vocab_size = w.size(0);
+}
+
 torch::Tensor CLIPTextModelImpl::forward(const torch::Tensor& input_ids) {
   return forward_all(input_ids, false).last_hidden_state;
 }

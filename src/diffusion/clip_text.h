@@ -57,6 +57,11 @@ class CLIPTextModelImpl : public torch::nn::Module {
   const CLIPTextConfig& config() const { return config_; }
   // text_model.embeddings.token_embedding.weight [vocab, H] (textual inversion trains rows of it).
   torch::Tensor& token_embedding();
+  // Appends `rows` [n, H] to the token-embedding table (the rows of tokens added to the
+  // tokenizer, in id order) and grows config().vocab_size. The parameter stays the same
+  // tensor object (its data is replaced), so a module's parameter list still holds it; call
+  // before building an optimizer over it.
+  void add_token_rows(const torch::Tensor& rows);
 
  private:
   CLIPTextConfig config_;

@@ -4,6 +4,7 @@
 
 #include <ATen/ATen.h>
 #include <ATen/CPUGeneratorImpl.h>
+#include <ATen/autocast_mode.h>
 #include <torch/nn/module.h>
 #include <torch/utils.h>
 
@@ -20,8 +21,59 @@ Conv2dImpl::Conv2dImpl(std::int64_t in, std::int64_t out, std::int64_t kernel, s
   if (with_bias) bias = register_parameter("bias", at::empty({out}, options(alloc)));
 }
 
+namespace {
+
+// The fast inference paths below are plain ATen ops too, but they write into preallocated
+// outputs (mm_out, add_), which autograd cannot record, and they assume one dtype throughout,
+// which CPU autocast does not guarantee. Training and autocast take the stock ops.
+bool plain_inference_linear(const torch::Tensor& x, const torch::Tensor& weight) {
+  return !at::GradMode::is_enabled() && !at::autocast::is_cpu_enabled() && !at::autocast::is_enabled() &&
+         x.device().is_cpu() && x.scalar_type() == weight.scalar_type();
+}
+bool plain_inference(const torch::Tensor& x, const torch::Tensor& weight) {
+  return plain_inference_linear(x, weight) && x.dim() == 4;
+}
+
+// Output positions (batch x height x width) up to which a 3x3 convolution runs faster as
+// im2col + one GEMM per sample than through oneDNN's convolution. libtorch 1.13 hands
+// oneDNN the weight in PyTorch's OIHW layout and oneDNN reorders it into its blocked layout
+// on every call; at SD2's 8x8 and 16x16 levels (1280-2560 channels, batch 2) that reorder
+// costs several times the arithmetic (2560->1280 at 8x8: 276 ms via conv2d, 37 ms via
+// im2col + mm, bf16, one core; 1280->1280 at 16x16: 73 vs 65 ms; 320->320 at 64x64: 45 vs
+// 272 ms, so large maps keep oneDNN). docs/PERFORMANCE.md has the measurements.
+constexpr std::int64_t kGemmConvMaxPositions = 512;
+
+// y[n] = W [O, C*k*k] @ cols[n] [C*k*k, L] (+ bias), NCHW output, one 2-D GEMM per sample:
+// 2-D bf16 GEMMs reach oneDNN's matmul, batched ones do not (attention.h).
+torch::Tensor conv_as_gemm(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
+                           std::int64_t stride, std::int64_t padding) {
+  const auto N = x.size(0), O = weight.size(0), k = weight.size(2);
+  const auto Ho = (x.size(2) + 2 * padding - k) / stride + 1, Wo = (x.size(3) + 2 * padding - k) / stride + 1;
+  const auto w2 = weight.reshape({O, -1});
+  const auto xc = x.contiguous();
+  const bool pointwise = k == 1 && stride == 1 && padding == 0;
+  const auto cols = pointwise ? xc.view({N, x.size(1), Ho * Wo})
+                              : at::im2col(xc, {k, k}, {1, 1}, {padding, padding}, {stride, stride});
+  auto y = at::empty({N, O, Ho * Wo}, x.options());
+  for (std::int64_t n = 0; n < N; ++n) {
+    auto yn = y.select(0, n);
+    at::mm_out(yn, w2, cols.select(0, n));
+  }
+  if (bias.defined()) y.add_(bias.view({1, O, 1}));
+  return y.view({N, O, Ho, Wo});
+}
+
+}  // namespace
+
 torch::Tensor Conv2dImpl::forward(const torch::Tensor& x) {
-  auto y = at::conv2d(x, weight, bias, {stride, stride}, {padding, padding});
+  torch::Tensor y;
+  const bool square = weight.size(2) == weight.size(3);
+  if (square && plain_inference(x, weight)) {
+    const auto k = weight.size(2);
+    const auto Ho = (x.size(2) + 2 * padding - k) / stride + 1, Wo = (x.size(3) + 2 * padding - k) / stride + 1;
+    if (x.size(0) * Ho * Wo <= kGemmConvMaxPositions) y = conv_as_gemm(x, weight, bias, stride, padding);
+  }
+  if (!y.defined()) y = at::conv2d(x, weight, bias, {stride, stride}, {padding, padding});
   if (t_counter) FlopCounter::add(2.0 * double(y.numel()) * double(weight.size(1) * weight.size(2) * weight.size(3)));
   return y;
 }
@@ -32,7 +84,18 @@ LinearImpl::LinearImpl(std::int64_t in, std::int64_t out, bool with_bias, LayerA
 }
 
 torch::Tensor LinearImpl::forward(const torch::Tensor& x) {
-  auto y = at::linear(x, weight, bias);
+  torch::Tensor y;
+  if (bias.defined() && x.dim() >= 2 && plain_inference_linear(x, weight)) {
+    // at::linear with a bias runs addmm, which first copies the broadcast bias into every
+    // output row through a strided bf16 copy (~4 % of a bf16 UNet call, profiled), then
+    // accumulates the product onto it. The product alone and an in-place broadcast add are
+    // two vectorised passes instead.
+    auto sizes = x.sizes().vec();
+    sizes.back() = weight.size(0);
+    y = at::mm(x.reshape({-1, x.size(-1)}), weight.t()).add_(bias).view(sizes);
+  } else {
+    y = at::linear(x, weight, bias);
+  }
   if (t_counter) FlopCounter::add(2.0 * double(y.numel()) * double(weight.size(1)));
   return y;
 }
@@ -43,8 +106,36 @@ GroupNormImpl::GroupNormImpl(std::int64_t groups_, std::int64_t channels, double
   bias = register_parameter("bias", at::empty({channels}, options(alloc)));
 }
 
+namespace {
+
+// libtorch 1.13's CPU GroupNorm / LayerNorm / SiLU kernels have no vectorised bfloat16 path:
+// measured on one core, bf16 group_norm of [2, 320, 64, 64] takes 35.7 ms and the float32 one
+// 1.7 ms; silu 8.9 vs ~1 ms. In bf16 inference the norms therefore run in float32 between
+// two (vectorised) conversions, which is also the more accurate order (statistics and the
+// activation in float32, one rounding at the end).
+bool low_precision_inference(const torch::Tensor& x, const torch::Tensor& weight) {
+  return plain_inference_linear(x, weight) && (x.scalar_type() == at::kBFloat16 || x.scalar_type() == at::kHalf);
+}
+
+}  // namespace
+
 torch::Tensor GroupNormImpl::forward(const torch::Tensor& x) {
+  if (low_precision_inference(x, weight))
+    return at::group_norm(x.to(at::kFloat), groups, weight.to(at::kFloat), bias.to(at::kFloat), eps, true)
+        .to(x.scalar_type());
   return at::group_norm(x, groups, weight, bias, eps, /*cudnn_enabled=*/true);
+}
+
+torch::Tensor GroupNormImpl::forward_silu(const torch::Tensor& x) {
+  if (low_precision_inference(x, weight)) {
+    auto y = at::group_norm(x.to(at::kFloat), groups, weight.to(at::kFloat), bias.to(at::kFloat), eps, true);
+    return at::silu_(y).to(x.scalar_type());
+  }
+  if (!at::GradMode::is_enabled() && !at::autocast::is_cpu_enabled()) {
+    auto y = at::group_norm(x, groups, weight, bias, eps, true);
+    return at::silu_(y);  // a fresh tensor: in place saves an allocation
+  }
+  return at::silu(at::group_norm(x, groups, weight, bias, eps, /*cudnn_enabled=*/true));
 }
 
 LayerNormImpl::LayerNormImpl(std::int64_t channels, double eps_, LayerAlloc alloc) : eps(eps_) {
@@ -53,6 +144,9 @@ LayerNormImpl::LayerNormImpl(std::int64_t channels, double eps_, LayerAlloc allo
 }
 
 torch::Tensor LayerNormImpl::forward(const torch::Tensor& x) {
+  if (low_precision_inference(x, weight))
+    return at::layer_norm(x.to(at::kFloat), {weight.size(0)}, weight.to(at::kFloat), bias.to(at::kFloat), eps, true)
+        .to(x.scalar_type());
   return at::layer_norm(x, {weight.size(0)}, weight, bias, eps, /*cudnn_enable=*/true);
 }
 

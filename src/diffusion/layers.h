@@ -4,7 +4,8 @@
 // float32 and run the random initialisation, which for a 865 M-parameter UNet costs seconds
 // and a transient float32 copy of the model; these allocate uninitialised tensors directly in
 // the compute dtype and are filled by load_weights() (or by init_random_weights() for the
-// random models of make-tiny-model). The forward passes are the plain ATen ops.
+// random models of make-tiny-model). The forward passes are the plain ATen ops; in inference
+// (no autograd, no autocast) some take faster routes measured in docs/PERFORMANCE.md.
 #pragma once
 
 #include <cstdint>
@@ -41,6 +42,8 @@ class GroupNormImpl : public torch::nn::Module {
  public:
   GroupNormImpl(std::int64_t groups, std::int64_t channels, double eps, LayerAlloc alloc);
   torch::Tensor forward(const torch::Tensor& x);
+  // silu(forward(x)), with the activation fused into the norm's float32 pass in inference.
+  torch::Tensor forward_silu(const torch::Tensor& x);
   torch::Tensor weight, bias;
   std::int64_t groups;
   double eps;

@@ -378,6 +378,20 @@ TokenizerMode parse_tokenizer_mode(const std::string& name) {
   fail("tokenizer mode '" + name + "': expected sd2, sd1 or openai");
 }
 
+TokenizerMode tokenizer_mode_of_folder(const std::string& tokenizer_dir) {
+  const fs::path map = fs::path(tokenizer_dir) / "special_tokens_map.json";
+  std::error_code ec;
+  if (!fs::exists(map, ec)) return TokenizerMode::HfSd2;
+  try {
+    const auto j = nlohmann::json::parse(read_file_text(map));
+    const auto pad = j.value("pad_token", nlohmann::json());
+    const std::string text = pad.is_object() ? pad.value("content", "") : (pad.is_string() ? pad.get<std::string>() : "");
+    return text == kEndToken ? TokenizerMode::HfSd1 : TokenizerMode::HfSd2;
+  } catch (const nlohmann::json::exception& e) {
+    fail_file(map.string(), std::string("not valid JSON: ") + e.what());
+  }
+}
+
 std::string clip_clean_text(const std::string& text, bool openai_unescape) {
   std::u32string s = ftfy_basic(to_u32(text));
   if (openai_unescape) s = unescape_html(unescape_html(s, true), true);
@@ -512,31 +526,68 @@ void ClipTokenizer::encode_clean(const std::string& cleaned, std::vector<std::in
   }
 }
 
+std::int64_t ClipTokenizer::add_token(const std::string& token) {
+  if (token.empty()) fail("tokenizer: an added token cannot be empty");
+  for (unsigned char c : token)
+    if (std::isspace(c)) fail("tokenizer: added token '" + token + "' contains whitespace");
+  std::string lower = token;
+  for (auto& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const auto& [t, id] : added_)
+    if (t == lower) return id;
+  if (vocab_.count(lower) || vocab_.count(lower + "</w>"))
+    fail("tokenizer: '" + token + "' is already in the vocabulary; a learned token needs a new string");
+  const auto id = static_cast<std::int64_t>(vocab_size());
+  added_.emplace_back(lower, id);
+  return id;
+}
+
+namespace {
+// ASCII-case-insensitive "text[i..] starts with token" (tokens are stored lower-cased).
+bool starts_with_token(const std::string& text, std::size_t i, const std::string& token, bool ignore_case) {
+  if (text.size() - i < token.size()) return false;
+  if (!ignore_case) return text.compare(i, token.size(), token) == 0;
+  for (std::size_t k = 0; k < token.size(); ++k)
+    if (std::tolower(static_cast<unsigned char>(text[i + k])) != static_cast<unsigned char>(token[k])) return false;
+  return true;
+}
+}  // namespace
+
 std::vector<std::int64_t> ClipTokenizer::encode(const std::string& text, TokenizerMode mode) const {
   std::vector<std::int64_t> ids;
-  if (mode == TokenizerMode::OpenAI) {
+  const bool openai = mode == TokenizerMode::OpenAI;
+  if (openai && added_.empty()) {
     encode_clean(clip_clean_text(text, true), ids);
     return ids;
   }
   // transformers splits the raw text at its added tokens first (the two specials, and the pad
-  // token "!" for SD2) and cleans and tokenises each remaining piece on its own.
-  std::vector<std::pair<std::string, std::int64_t>> added = {{kStartToken, start_id_}, {kEndToken, end_id_}};
-  if (mode == TokenizerMode::HfSd2) added.emplace_back("!", bang_id_);
+  // token "!" for SD2, then the user's added tokens) and cleans and tokenises each remaining
+  // piece on its own. OpenAI's tokenizer has no added tokens; ours are split out the same way.
+  struct Added {
+    std::string text;
+    std::int64_t id;
+    bool ignore_case;
+  };
+  std::vector<Added> added;
+  if (!openai) {
+    added = {{kStartToken, start_id_, false}, {kEndToken, end_id_, false}};
+    if (mode == TokenizerMode::HfSd2) added.push_back({"!", bang_id_, false});
+  }
+  for (const auto& [t, id] : added_) added.push_back({t, id, true});
   std::size_t piece_start = 0;
   for (std::size_t i = 0; i < text.size();) {
-    const std::pair<std::string, std::int64_t>* hit = nullptr;
+    const Added* hit = nullptr;
     for (const auto& a : added)
-      if (text.compare(i, a.first.size(), a.first) == 0 && (!hit || a.first.size() > hit->first.size())) hit = &a;
+      if (starts_with_token(text, i, a.text, a.ignore_case) && (!hit || a.text.size() > hit->text.size())) hit = &a;
     if (!hit) {
       ++i;
       continue;
     }
-    if (i > piece_start) encode_clean(clip_clean_text(text.substr(piece_start, i - piece_start), false), ids);
-    ids.push_back(hit->second);
-    i += hit->first.size();
+    if (i > piece_start) encode_clean(clip_clean_text(text.substr(piece_start, i - piece_start), openai), ids);
+    ids.push_back(hit->id);
+    i += hit->text.size();
     piece_start = i;
   }
-  if (piece_start < text.size()) encode_clean(clip_clean_text(text.substr(piece_start), false), ids);
+  if (piece_start < text.size()) encode_clean(clip_clean_text(text.substr(piece_start), openai), ids);
   return ids;
 }
 

@@ -20,6 +20,9 @@ namespace texture::diffusion {
 
 enum class TokenizerMode { HfSd2, HfSd1, OpenAI };
 TokenizerMode parse_tokenizer_mode(const std::string& name);  // "sd2" | "sd1" | "openai"
+// The mode a diffusers tokenizer/ folder is configured for: HfSd1 when its
+// special_tokens_map.json pads with <|endoftext|>, else HfSd2 (SD2 pads with "!").
+TokenizerMode tokenizer_mode_of_folder(const std::string& tokenizer_dir);
 
 class ClipTokenizer {
  public:
@@ -40,7 +43,16 @@ class ClipTokenizer {
   std::int64_t start_id() const { return start_id_; }
   std::int64_t end_id() const { return end_id_; }
   std::int64_t pad_id(TokenizerMode mode) const;
-  std::size_t vocab_size() const { return vocab_.size(); }
+  // The BPE vocabulary plus the added tokens.
+  std::size_t vocab_size() const { return vocab_.size() + added_.size(); }
+
+  // transformers' add_tokens: `token` (e.g. "<front>", a concept's learned token) gets id
+  // vocab_size() and is matched in the raw text as one whole token before cleaning and BPE,
+  // in every mode. Matching ignores ASCII case, as the text is lower-cased anyway. Adding a
+  // token again returns its id; a token the BPE vocabulary already has, or one that is empty
+  // or contains whitespace, is an Error.
+  std::int64_t add_token(const std::string& token);
+  const std::vector<std::pair<std::string, std::int64_t>>& added_tokens() const { return added_; }
 
  private:
   ClipTokenizer() = default;
@@ -50,6 +62,7 @@ class ClipTokenizer {
   void encode_clean(const std::string& cleaned, std::vector<std::int64_t>& out) const;
 
   std::unordered_map<std::string, std::int64_t> vocab_;
+  std::vector<std::pair<std::string, std::int64_t>> added_;  // lower-cased token, id
   std::unordered_map<std::string, int> merge_rank_;  // "a b" -> rank
   std::int64_t start_id_ = 49406, end_id_ = 49407, bang_id_ = 0;
   std::string source_;

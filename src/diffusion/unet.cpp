@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "diffusion/attention.h"
 #include "diffusion/blocks.h"
+#include "diffusion/checkpointing.h"
 #include "diffusion/weights.h"
 
 namespace texture::diffusion {
@@ -538,11 +539,31 @@ torch::Tensor UNet2DConditionModelImpl::forward(const torch::Tensor& sample, con
   auto h = conv_in_->forward(sample);
   capture("conv_in", h);
   std::vector<torch::Tensor> skips{h};
+  const bool checkpoint = checkpointing_ && is_training() && at::GradMode::is_enabled();
   for (std::size_t i = 0; i < down_blocks_.size(); ++i) {
-    h = down_blocks_[i]->forward(h, temb, context, skips);
+    if (checkpoint) {
+      auto* block = down_blocks_[i].get();
+      const auto outs = checkpointed(
+          [block](const std::vector<torch::Tensor>& in) {
+            std::vector<torch::Tensor> block_skips;
+            block->forward(in[0], in[1], in[2], block_skips);
+            return block_skips;  // the block's output is its last skip
+          },
+          {h, temb, context});
+      skips.insert(skips.end(), outs.begin(), outs.end());
+      h = outs.back();
+    } else {
+      h = down_blocks_[i]->forward(h, temb, context, skips);
+    }
     if (capture_) capture(("down_blocks." + std::to_string(i)).c_str(), h);
   }
-  h = mid_block_->forward(h, temb, context);
+  if (checkpoint) {
+    auto* block = mid_block_.get();
+    h = checkpointed([block](const std::vector<torch::Tensor>& in) { return std::vector<torch::Tensor>{block->forward(in[0], in[1], in[2])}; },
+                     {h, temb, context})[0];
+  } else {
+    h = mid_block_->forward(h, temb, context);
+  }
   capture("mid_block", h);
 
   // Latents that are not a multiple of the overall up factor get explicit upsample sizes.
@@ -556,7 +577,19 @@ torch::Tensor UNet2DConditionModelImpl::forward(const torch::Tensor& sample, con
     std::vector<std::int64_t> size;
     if (i + 1 < up_blocks_.size() && explicit_sizes && !skips.empty())
       size = {skips.back().size(2), skips.back().size(3)};
-    h = up_blocks_[i]->forward(h, temb, context, std::move(mine), size);
+    if (checkpoint) {
+      auto* block = up_blocks_[i].get();
+      std::vector<torch::Tensor> in{h, temb, context};
+      in.insert(in.end(), mine.begin(), mine.end());
+      h = checkpointed(
+          [block, size](const std::vector<torch::Tensor>& v) {
+            return std::vector<torch::Tensor>{
+                block->forward(v[0], v[1], v[2], std::vector<torch::Tensor>(v.begin() + 3, v.end()), size)};
+          },
+          in)[0];
+    } else {
+      h = up_blocks_[i]->forward(h, temb, context, std::move(mine), size);
+    }
     if (capture_) capture(("up_blocks." + std::to_string(i)).c_str(), h);
   }
   h = conv_norm_out_->forward(h);

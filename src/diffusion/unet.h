@@ -69,6 +69,13 @@ class UNet2DConditionModelImpl : public torch::nn::Module {
   // `intermediate.*` names without the prefix) into *sink. nullptr stops capturing.
   void capture_intermediates(std::map<std::string, torch::Tensor>* sink) { capture_ = sink; }
 
+  // Training only: when on (and grad mode is on), each down block, the mid block and each up
+  // block runs through diffusion/checkpointing.h, so their activations are recomputed in the
+  // backward pass instead of being kept (diffusers' enable_gradient_checkpointing, which also
+  // checkpoints per block). Outputs and gradients are unchanged.
+  void set_gradient_checkpointing(bool on) { checkpointing_ = on; }
+  bool gradient_checkpointing() const { return checkpointing_; }
+
   const UNetConfig& config() const { return config_; }
   // h and w must be multiples of this for the plain x2 upsampling (others work too, via
   // explicit sizes); also the smallest resolution ratio of the network.
@@ -78,6 +85,7 @@ class UNet2DConditionModelImpl : public torch::nn::Module {
   void capture(const char* name, const torch::Tensor& t);
   UNetConfig config_;
   std::map<std::string, torch::Tensor>* capture_ = nullptr;
+  bool checkpointing_ = false;
   // Registered under diffusers names in the constructor (time_embedding, down_blocks.i, ...).
   std::shared_ptr<unet_detail::TimestepEmbeddingImpl> time_embedding_;
   std::vector<std::shared_ptr<unet_detail::DownBlockImpl>> down_blocks_;

@@ -34,7 +34,10 @@ struct StencilSystem {
   std::vector<std::int32_t> texel;             // active -> texel index
   std::vector<std::array<double, 9>> a;        // coefficient to neighbour (dy + 1) * 3 + dx + 1
   std::vector<std::array<std::int32_t, 9>> nb; // active index of that neighbour, -1 if none
-  std::vector<double> rhs;                     // active * channels
+  std::vector<double> rhs;                     // active * channels: sum w b_k t
+  std::vector<double> tap_weight;              // active: sum w b_k (the splat's denominator)
+  std::array<double, 4> target_energy{};       // per channel: sum w t^2 (the loss at x = 0)
+  std::size_t pixels = 0;                      // pixels with w > 0 (the loss is a mean over them)
   std::size_t size() const { return texel.size(); }
 };
 
@@ -60,8 +63,10 @@ StencilSystem build_system(const RasterFrame& frame, int tex_w, int tex_h, int c
       }
   }
   const std::size_t n = s.texel.size();
+  s.pixels = taps.size();
   s.a.assign(n, {});
   s.rhs.assign(n * channels, 0.0);
+  s.tap_weight.assign(n, 0.0);
   s.nb.resize(n);
   for (std::size_t j = 0; j < n; ++j) {
     const int x = s.texel[j] % tex_w, y = s.texel[j] / tex_w;
@@ -75,10 +80,15 @@ StencilSystem build_system(const RasterFrame& frame, int tex_w, int tex_h, int c
   for (std::size_t q = 0; q < taps.size(); ++q) {
     const TexelTaps& t = taps[q];
     const double w = weight(pixel[q]);
+    for (int c = 0; c < channels; ++c) {
+      const double v = target(pixel[q], c);
+      s.target_energy[c] += w * v * v;
+    }
     for (int k = 0; k < 4; ++k) {
       if (t.index[k] < 0 || t.weight[k] == 0.f) continue;
       const std::int32_t row = active[t.index[k]];
       const double wb = w * t.weight[k];
+      s.tap_weight[row] += wb;
       for (int c = 0; c < channels; ++c) s.rhs[static_cast<std::size_t>(row) * channels + c] += wb * target(pixel[q], c);
       const int xk = t.index[k] % tex_w, yk = t.index[k] / tex_w;
       for (int l = 0; l < 4; ++l) {
@@ -95,7 +105,7 @@ void stencil_multiply(const StencilSystem& s, const std::vector<double>& x, std:
   const int c = s.channels;
   const std::size_t n = s.size();
   // Rows are independent: split them into chunks for the cores (the stencil pass is the
-  // solver's whole cost).
+  // solver's main cost).
   const int chunks = n < 4096 ? 1 : 16;
   render_detail::parallel_for(chunks, 0, [&](int chunk) {
     const std::size_t lo = n * chunk / chunks, hi = n * (chunk + 1) / chunks;
@@ -112,32 +122,61 @@ void stencil_multiply(const StencilSystem& s, const std::vector<double>& x, std:
   });
 }
 
-// Jacobi-preconditioned conjugate gradients, one independent run per channel (they share the
-// matrix, so one stencil pass serves all). `x` holds the start on entry. Returns iterations.
+// The preconditioner: the inverse diagonal, with the diagonal floored at
+// `options.diagonal_floor` x its median. Why the floor: at ~1 pixel per texel many systems
+// are (nearly) singular -- a texel reached only by the far tail of one pixel's bilinear
+// footprint has a diagonal of 1e-10 -- and preconditioned CG moves each texel in inverse
+// proportion to its diagonal: plain Jacobi sends such texels to +-1e4 at the first step
+// (the loss does not see them; every other view does). With the floor they move no faster
+// than a moderately seen texel, so the undetermined directions stay near the start.
+std::vector<double> floored_inverse_diagonal(const StencilSystem& s, double floor_fraction) {
+  const std::size_t n = s.size();
+  std::vector<double> d(n);
+  for (std::size_t j = 0; j < n; ++j) d[j] = s.a[j][4];
+  double floor = 0;
+  if (floor_fraction > 0 && n > 0) {
+    std::vector<double> sorted = d;
+    std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+    floor = floor_fraction * sorted[n / 2];
+  }
+  for (double& v : d) v = 1.0 / std::max(v, floor);
+  return d;
+}
+
+// Preconditioned conjugate gradients, one independent run per channel (they share the
+// matrix, so one stencil pass serves all). `x` holds the start on entry. Each channel stops
+// at the first of: the normal-equation residual below relative_tolerance; the loss (tracked
+// exactly from the CG scalars) below absolute_loss; the last stall_window steps lowering the
+// loss by less than stall_tolerance of its current value; max_iterations.
 int solve_cg(const StencilSystem& s, std::vector<double>& x, const DirectSolverOptions& opt) {
   const int c = s.channels;
   const std::size_t n = s.size();
   if (n == 0) return 0;
-  std::vector<double> r(n * c), z(n * c), p(n * c), q(n * c), inv_diag(n);
-  for (std::size_t j = 0; j < n; ++j) inv_diag[j] = 1.0 / s.a[j][4];
+  std::vector<double> r(n * c), z(n * c), p(n * c), q(n * c);
+  const std::vector<double> inv_diag = floored_inverse_diagonal(s, opt.diagonal_floor);
   stencil_multiply(s, x, q);
-  std::array<double, 4> rz{}, rhs_norm{}, res{};
-  std::array<bool, 4> done{}, stop_after{};
-  std::array<double, 4> gained{};
-  std::array<std::vector<double>, 4> history;  // cumulative gain after each step
-  constexpr std::size_t kGainWindow = 10;
+  std::array<double, 4> rz{}, rhs_norm{}, res{}, loss{};
+  std::array<bool, 4> done{};
+  std::array<std::vector<double>, 4> history;  // loss (sum w (Bx - t)^2) after each step
   for (std::size_t i = 0; i < n * c; ++i) {
     r[i] = s.rhs[i] - q[i];
     z[i] = r[i] * inv_diag[i / c];
     p[i] = z[i];
   }
+  // sum w (Bx - t)^2 = x'Ax - 2 b'x + sum w t^2.
+  for (int ch = 0; ch < c; ++ch) loss[ch] = s.target_energy[ch];
   for (std::size_t i = 0; i < n * c; ++i) {
     rz[i % c] += r[i] * z[i];
     rhs_norm[i % c] += s.rhs[i] * s.rhs[i];
     res[i % c] += r[i] * r[i];
+    loss[i % c] += x[i] * q[i] - 2 * s.rhs[i] * x[i];
   }
-  for (int ch = 0; ch < c; ++ch)
-    done[ch] = !(res[ch] > opt.relative_tolerance * opt.relative_tolerance * rhs_norm[ch]);
+  const double loss_floor = opt.absolute_loss * static_cast<double>(s.pixels);
+  for (int ch = 0; ch < c; ++ch) {
+    done[ch] = !(res[ch] > opt.relative_tolerance * opt.relative_tolerance * rhs_norm[ch]) || loss[ch] <= loss_floor;
+    history[ch].push_back(loss[ch]);
+  }
+  const std::size_t window = static_cast<std::size_t>(std::max(1, opt.stall_window));
   int it = 0;
   for (; it < opt.max_iterations; ++it) {
     bool all_done = true;
@@ -151,20 +190,8 @@ int solve_cg(const StencilSystem& s, std::vector<double>& x, const DirectSolverO
       // rounding noise in a direction the view does not constrain.
       if (!done[ch] && !(pq[ch] > 0)) done[ch] = true;
       alpha[ch] = done[ch] ? 0.0 : rz[ch] / pq[ch];
-      // This step lowers the quadratic objective by alpha * rz / 2. Once the last
-      // kGainWindow steps together gain less than objective_tolerance of all the gain so
-      // far, what is left is the slow tail of nearly unconstrained directions (texels a view
-      // barely touches), which no longer moves the loss. (Single CG steps are no guide:
-      // their gains fluctuate by orders of magnitude.)
-      if (!done[ch]) {
-        const double gain = 0.5 * alpha[ch] * rz[ch];
-        gained[ch] += gain;
-        history[ch].push_back(gained[ch]);
-        const std::size_t k = history[ch].size();
-        if (k > kGainWindow &&
-            history[ch][k - 1] - history[ch][k - 1 - kGainWindow] < opt.objective_tolerance * gained[ch])
-          stop_after[ch] = true;
-      }
+      // A (preconditioned) CG step lowers x'Ax - 2b'x by exactly alpha * r'z.
+      if (!done[ch]) loss[ch] -= alpha[ch] * rz[ch];
     }
     res.fill(0);
     for (std::size_t i = 0; i < n * c; ++i) {
@@ -180,7 +207,15 @@ int solve_cg(const StencilSystem& s, std::vector<double>& x, const DirectSolverO
       if (done[ch]) continue;
       beta[ch] = rz_new[ch] / rz[ch];
       rz[ch] = rz_new[ch];
-      if (!(res[ch] > opt.relative_tolerance * opt.relative_tolerance * rhs_norm[ch]) || stop_after[ch]) done[ch] = true;
+      history[ch].push_back(loss[ch]);
+      const std::size_t k = history[ch].size();
+      // Stalled: what is left is the slow tail of directions the view barely constrains
+      // (fitting per-face discontinuities with oscillating texels), which no longer moves
+      // the loss but drives texels out of range.
+      const bool stalled = k > window && history[ch][k - 1 - window] - loss[ch] < opt.stall_tolerance * loss[ch];
+      if (!(res[ch] > opt.relative_tolerance * opt.relative_tolerance * rhs_norm[ch]) || loss[ch] <= loss_floor ||
+          stalled)
+        done[ch] = true;
     }
     for (std::size_t i = 0; i < n * c; ++i) {
       const int ch = static_cast<int>(i % c);
@@ -191,11 +226,19 @@ int solve_cg(const StencilSystem& s, std::vector<double>& x, const DirectSolverO
 }
 
 // Fits `channels` channels of `texture` (starting at channel 0) to the system's targets.
-int fit_channels(const StencilSystem& s, Image& texture, int channels, const DirectSolverOptions& opt) {
+// Texels no view has seen yet (`seen` false) start from the splat average of the pixels that
+// touch them (sum w b t / sum w b), the others from their current value: CG only moves the
+// start within the directions the view constrains, so every undetermined direction keeps
+// the start's value -- a local average of the painted view rather than the sentinel colour.
+template <typename Seen>
+int fit_channels(const StencilSystem& s, Image& texture, int channels, const DirectSolverOptions& opt, Seen seen) {
   std::vector<double> x(s.size() * channels);
-  for (std::size_t j = 0; j < s.size(); ++j)
+  for (std::size_t j = 0; j < s.size(); ++j) {
+    const bool splat = opt.splat_start && !seen(s.texel[j]) && s.tap_weight[j] > 0;
     for (int c = 0; c < channels; ++c)
-      x[j * channels + c] = texture.data[static_cast<std::size_t>(s.texel[j]) * texture.channels + c];
+      x[j * channels + c] = splat ? s.rhs[j * channels + c] / s.tap_weight[j]
+                                  : texture.data[static_cast<std::size_t>(s.texel[j]) * texture.channels + c];
+  }
   const int it = solve_cg(s, x, opt);
   for (std::size_t j = 0; j < s.size(); ++j)
     for (int c = 0; c < channels; ++c)
@@ -255,11 +298,11 @@ void validate_problem(const ProjectionProblem& p, const Image& texture, const Im
     if (!std::isfinite(v)) fail("projection: the painted view holds a non-finite value");
 }
 
-ProjectionLoss projection_loss(const ProjectionProblem& p, const Image& texture, const Image& meta_texture) {
-  validate_problem(p, texture, meta_texture);
+namespace {
+
+// The reference's loss from the two renders of a validated problem.
+ProjectionLoss loss_from_renders(const ProjectionProblem& p, const Image& rgb, const Image& meta) {
   const RasterFrame& f = *p.frame;
-  const Image rgb = render_from_frame(f, texture, &p.background, true);
-  const Image meta = render_from_frame(f, meta_texture, nullptr, false);
   double rgb_sum = 0, meta_sum = 0;
   std::size_t rgb_n = 0, meta_n = 0;
   for (std::size_t i = 0; i < f.pixels(); ++i) {
@@ -283,25 +326,49 @@ ProjectionLoss projection_loss(const ProjectionProblem& p, const Image& texture,
   return loss;
 }
 
+}  // namespace
+
+ProjectionLoss projection_loss(const ProjectionProblem& p, const Image& texture, const Image& meta_texture) {
+  validate_problem(p, texture, meta_texture);
+  const RasterFrame& f = *p.frame;
+  return loss_from_renders(p, render_from_frame(f, texture, &p.background, true),
+                           render_from_frame(f, meta_texture, nullptr, false));
+}
+
 ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& texture, Image& meta_texture,
                                          const DirectSolverOptions& options) {
   validate_problem(p, texture, meta_texture);
-  const auto t0 = std::chrono::steady_clock::now();
+  using clock = std::chrono::steady_clock;
+  const auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+  const auto t0 = clock::now();
   const RasterFrame& f = *p.frame;
+  // "Seen" = some earlier view fitted the texel's z (meta channel 0 > 0); read before the
+  // meta fit below changes it.
+  const auto seen = [&](std::int32_t texel) {
+    return meta_texture.data[static_cast<std::size_t>(texel) * meta_texture.channels] > 0.f;
+  };
+  ProjectionResult r;
+  auto t = clock::now();
   const StencilSystem rgb = build_system(
       f, texture.width, texture.height, 3, [&](std::size_t i) { return double(p.weights.data[i * p.weights.channels]); },
       [&](std::size_t i, int c) { return double(p.target.data[3 * i + c]); });
-  const int it_rgb = fit_channels(rgb, texture, 3, options);
+  r.system_seconds += since(t);
+  t = clock::now();
+  r.iterations_rgb = fit_channels(rgb, texture, 3, options, seen);
+  r.cg_seconds += since(t);
+  t = clock::now();
   const StencilSystem meta = build_system(
       f, meta_texture.width, meta_texture.height, 1, [&](std::size_t i) { return f.mask[i] ? 1.0 : 0.0; },
       [&](std::size_t i, int) { return double(p.z_cache.data[i * p.z_cache.channels]); });
-  const int it_meta = fit_channels(meta, meta_texture, 1, options);
-  ProjectionResult r;
+  r.system_seconds += since(t);
+  t = clock::now();
+  r.iterations_meta = fit_channels(meta, meta_texture, 1, options, seen);
+  r.cg_seconds += since(t);
   r.rgb_render = render_from_frame(f, texture, &p.background, true);
   r.meta_render = render_from_frame(f, meta_texture, nullptr, false);
-  r.iterations = std::max(it_rgb, it_meta);
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  r.loss = projection_loss(p, texture, meta_texture);
+  r.iterations = std::max(r.iterations_rgb, r.iterations_meta);
+  r.loss = loss_from_renders(p, r.rgb_render, r.meta_render);  // the renders just made
+  r.seconds = since(t0);
   return r;
 }
 
@@ -318,7 +385,7 @@ ProjectionResult project_back(const ProjectBackInputs& in, Image& z_cache, Image
   p.frame = in.frame;
   p.background = in.background;
   p.target = in.target;
-  p.weights = m.weights;
+  p.weights = mask_out ? m.weights : std::move(m.weights);  // 6 MB: not copied when unused
   p.z_cache = z_cache;
   ProjectionResult r;
   if (cfg.solver == "direct") {

@@ -64,27 +64,44 @@ struct ProjectionResult {
   std::vector<float> loss_curve;     // adam: loss before each step (float32, the reference's)
   int iterations = 0;                // adam steps, or CG iterations (the larger of the solves)
   double seconds = 0;
+  // direct solver only: iterations of each solve, and where the time went
+  int iterations_rgb = 0, iterations_meta = 0;
+  double system_seconds = 0;  // taps and normal equations of both systems
+  double cg_seconds = 0;      // both CG solves
 };
 
 struct DirectSolverOptions {
   int max_iterations = 300;          // per system (colour, meta)
   double relative_tolerance = 1e-6;  // stop when |r| <= tol * |B'W t| ...
-  // ... or when 10 steps gain < tol * the gain so far. Off by default: stopping on the gain
-  // leaves weakly seen texels unconverged, and they show in other views (the round-trip test
-  // drops from 52.6 to 32.7 dB PSNR with 1e-6).
-  double objective_tolerance = 0;
+  // ... or when the loss (mean over the weighted pixels of w (render - target)^2, per channel)
+  // is below absolute_loss: an rms residual of 1/1000 of an 8-bit step, invisible in the
+  // 8-bit images the painting reads and writes ...
+  double absolute_loss = (0.001 / 255) * (0.001 / 255);
+  // ... or when the last stall_window steps together lowered the loss by less than
+  // stall_tolerance of its value: the rest is the slow tail of directions the view barely
+  // constrains (see docs/RENDERING.md, "Why the direct solve converged slowly").
+  double stall_tolerance = 1e-2;
+  int stall_window = 10;
+  // Jacobi preconditioner with the diagonal floored at this fraction of its median (0 = plain
+  // Jacobi): keeps texels the view reaches only with a bilinear tail near their start.
+  double diagonal_floor = 0.1;
+  // Texels no earlier view has seen (meta channel 0 == 0) start from the splat average of the
+  // pixels that touch them instead of their current value (the sentinel colour).
+  bool splat_start = true;
 };
 
 // The direct solver: per texel, accumulate the normal equations sum w b_i b_j and sum w b_i t
 // (a 3x3 texel stencil, since a pixel's taps are neighbours), then conjugate gradients with a
-// Jacobi preconditioner, started from the current texture. Why CG and not a per-texel solve:
-// a pixel spreads over a 2x2 texel block, so neighbouring texels are coupled as strongly as a
-// texel with itself (the system is not diagonally dominant) and a per-texel solve is not the
-// minimiser. Starting from the current texture keeps every direction the view does not
-// constrain (texels it does not see, or sees only in a combination) at its current value.
-// CG decreases the quadratic objective monotonically, so the loss never rises. The meta
-// texture's channel 0 is fitted the same way (weight 1 on object pixels, target z_cache);
-// its other channels are left alone, as in the reference (their gradient is zero).
+// floored Jacobi preconditioner, started from the current texture (unseen texels: from the
+// splat average). Why CG and not a per-texel solve: a pixel spreads over a 2x2 texel block,
+// so neighbouring texels are coupled as strongly as a texel with itself (the system is not
+// diagonally dominant) and a per-texel solve is not the minimiser. CG changes the start only
+// within the directions the view constrains, so every direction it does not (texels it does
+// not see, or sees only in a combination) keeps the start's value, and it decreases the
+// quadratic objective monotonically from its start, so the loss never rises above the
+// start's. The meta texture's channel 0
+// is fitted the same way (weight 1 on object pixels, target z_cache); its other channels are
+// left alone, as in the reference (their gradient is zero).
 ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& texture, Image& meta_texture,
                                          const DirectSolverOptions& options = {});
 

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 #include "core/error.h"
 #include "core/file_util.h"
 #include "diffusion/clip_text.h"
+#include "diffusion/concept.h"
 #include "diffusion/model_folder.h"
 #include "diffusion/runtime.h"
 #include "diffusion/schedulers.h"
@@ -28,20 +30,6 @@ namespace {
 
 using namespace texture::diffusion;
 
-// SD2's tokenizer pads with "!" (id 0), SD 1.x with <|endoftext|>; the folder says which.
-TokenizerMode tokenizer_mode_of(const std::string& tokenizer_dir) {
-  const fs::path map = fs::path(tokenizer_dir) / "special_tokens_map.json";
-  if (!fs::exists(map)) return TokenizerMode::HfSd2;
-  try {
-    const auto j = nlohmann::json::parse(read_file_text(map));
-    const auto pad = j.value("pad_token", nlohmann::json());
-    const std::string text = pad.is_object() ? pad.value("content", "") : (pad.is_string() ? pad.get<std::string>() : "");
-    return text == "<|endoftext|>" ? TokenizerMode::HfSd1 : TokenizerMode::HfSd2;
-  } catch (const nlohmann::json::exception& e) {
-    fail_file(map.string(), std::string("not valid JSON: ") + e.what());
-  }
-}
-
 std::string scheduler_class(const std::string& name) {
   if (name == "pndm") return "PNDMScheduler";
   if (name == "ddim") return "DDIMScheduler";
@@ -49,8 +37,12 @@ std::string scheduler_class(const std::string& name) {
   fail("unknown scheduler '" + name + "' (pndm | ddim | dpmsolver++)");
 }
 
-// "{prompt}, {direction} view", or the prompt with "{}" replaced (the reference's format).
-std::string view_prompt(const std::string& prompt, const std::string& direction) {
+// "{prompt}, {direction} view", or the prompt with "{}" replaced (the reference's format), or
+// with a concept's view token in place of "<D_v>" (the direction word without a concept).
+std::string view_prompt(const std::string& prompt, const std::string& direction, const Concept* concept) {
+  std::string with_token = prompt;
+  const ConceptToken* token = concept ? concept->manifest.view_token(direction) : nullptr;
+  if (substitute_view_token(with_token, token ? token->token : direction)) return with_token;
   const auto brace = prompt.find("{}");
   if (brace != std::string::npos) return prompt.substr(0, brace) + direction + prompt.substr(brace + 2);
   return prompt + ", " + direction + " view";
@@ -92,6 +84,7 @@ struct DiffusionViewGenerator::Impl {
   AutoencoderKL vae{nullptr};
   SchedulerConfig scheduler_config;
   std::map<std::string, at::Tensor> embeddings;  // by direction word
+  std::optional<Concept> concept;
   std::map<std::string, double> seconds;
 
   at::Tensor encode_text(const std::string& text) {
@@ -107,7 +100,8 @@ struct DiffusionViewGenerator::Impl {
     torch::NoGradGuard no_grad;
     // Classifier-free guidance batch: [uncond (negative prompt), cond].
     const at::Tensor e = torch::cat({encode_text(config.guide.negative_prompt),
-                                     encode_text(view_prompt(config.guide.prompt, direction))});
+                                     encode_text(view_prompt(config.guide.prompt, direction,
+                                                             concept ? &*concept : nullptr))});
     seconds["text_encoder"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return embeddings.emplace(direction, e).first->second;
   }
@@ -129,10 +123,14 @@ DiffusionViewGenerator::DiffusionViewGenerator(const MethodConfig& config, const
     m.inpaint_unet_dir = ModelFolder::open(paths.inpaint_model, "", 9).unet;
   }
   m.tokenizer = std::make_unique<ClipTokenizer>(ClipTokenizer::load(m.depth_folder.tokenizer));
-  m.tokenizer_mode = tokenizer_mode_of(m.depth_folder.tokenizer);
+  m.tokenizer_mode = tokenizer_mode_of_folder(m.depth_folder.tokenizer);
   // Both UNets share the depth model's VAE and text encoder, as in the reference.
   m.text_encoder = load_clip_text(m.depth_folder.text_encoder, m.dtype, m.device);
-  m.depth_unet = load_unet(m.depth_folder.unet, m.dtype, m.device, 5);
+  if (!paths.concept_dir.empty()) {
+    m.concept = load_concept(paths.concept_dir);
+    apply_concept_tokens(*m.concept, *m.tokenizer, *m.text_encoder);
+  }
+  m.depth_unet = load_unet(m.concept ? m.concept->unet_dir() : m.depth_folder.unet, m.dtype, m.device, 5);
   if (!m.inpaint_unet_dir.empty()) m.inpaint_unet = load_unet(m.inpaint_unet_dir, m.dtype, m.device, 9);
   m.vae = load_vae(m.depth_folder.vae, m.dtype, m.device);
   m.text_encoder->eval();
@@ -154,7 +152,8 @@ std::string DiffusionViewGenerator::describe() const {
   std::ostringstream s;
   const std::string dt = dtype_label(m.dtype);
   s << "models (" << dt << ", " << m.device.str() << "):\n";
-  s << "  depth UNet     " << m.depth_folder.unet << ": " << describe_model_size(model_size(*m.depth_unet)) << "\n";
+  if (m.concept) s << "  concept        " << m.concept->dir << ": " << m.concept->manifest.tokens.size() << " tokens\n";
+  s << "  depth UNet     " << (m.concept ? m.concept->unet_dir() : m.depth_folder.unet) << ": " << describe_model_size(model_size(*m.depth_unet)) << "\n";
   if (m.inpaint_unet)
     s << "  inpaint UNet   " << m.inpaint_unet_dir << ": " << describe_model_size(model_size(*m.inpaint_unet)) << "\n";
   s << "  VAE            " << m.depth_folder.vae << ": " << describe_model_size(model_size(*m.vae)) << "\n";

@@ -16,6 +16,11 @@ namespace texture {
 struct DiffusionModelPaths {
   std::string depth_model;    // diffusers folder or Hugging Face repo id (resolved offline)
   std::string inpaint_model;  // "" = no inpainting UNet (the first view never needs it)
+  // A concept folder from `texture learn` ("" = none): its tokens join the tokenizer and the
+  // text encoder, and its fine-tuned UNet replaces the depth UNet (the inpainting UNet stays
+  // stock). A prompt with "<D_v>" gets the view's direction token there instead of the
+  // ", {direction} view" suffix.
+  std::string concept_dir;
 };
 
 class DiffusionViewGenerator : public ViewGenerator {

@@ -70,7 +70,12 @@ std::vector<std::uint8_t> painted_texels(const Image& texture, const TrimapConfi
 
 Painter::Painter(const Mesh& mesh, const MethodConfig& config, PaintMode mode, ViewGenerator& generator,
                  PainterOptions options)
-    : mesh_(mesh), config_(config), mode_(mode), generator_(generator), options_(std::move(options)) {
+    : mesh_(mesh), config_(config), mode_(mode), generator_(generator), options_(std::move(options)),
+      trimap_(config.trimap) {
+  // METHOD.md s6: in editing everything that is not refine is keep. The reference's sentinel
+  // test would also "generate" (and fill) any texel of the user's texture within L1 0.1 of the
+  // sentinel magenta; a texel never matches L1 < 0.
+  if (options_.trimap_mode != TrimapMode::generation) trimap_.sentinel_l1 = 0.f;
   if (!mesh_.has_uvs()) fail("painting needs a mesh with UVs (unwrap it first)");
   if (config_.camera.views.empty()) fail("the view list is empty");
 }
@@ -128,14 +133,14 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
   require_object_in_frame(frame, "view " + std::to_string(v + 1));
   const Image background = background_for(size);
   const Image rgb_raw = render_from_frame(frame, state.texture, &background, true);
-  const Image rgb = v > 0 ? render_from_frame(frame, with_unpainted_as_mean(state.texture, config_.trimap), &background, true) : rgb_raw;
+  const Image rgb = v > 0 ? render_from_frame(frame, with_unpainted_as_mean(state.texture, trimap_), &background, true) : rgb_raw;
   // The z cache comes from the same arithmetic as the projection's own render, so residuals
   // where the old cache wins are exactly zero (the reference's Adam relies on it).
   const Image meta_render = render_from_frame(frame, state.meta, nullptr, false);
 
   // 2. Trimap.
   TrimapInputs inputs = trimap_inputs_from_render(frame, rgb_raw, meta_render);
-  Trimap trimap = calculate_trimap(inputs, options_.trimap_mode, config_.trimap);
+  Trimap trimap = calculate_trimap(inputs, options_.trimap_mode, trimap_);
   if (mode_.naive) {  // ablation A: every view repaints the whole object
     trimap.update = inputs.mask;
     trimap.generate = inputs.mask;
@@ -187,7 +192,7 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
 
 Image Painter::finished_texture(const PaintState& state) const {
   Image out = state.texture;
-  fill_and_pad_atlas(out, painted_texels(state.texture, config_.trimap), config_.atlas.gutter);
+  fill_and_pad_atlas(out, painted_texels(state.texture, trimap_), config_.atlas.gutter);
   return out;
 }
 

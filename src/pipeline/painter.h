@@ -105,6 +105,10 @@ class Painter {
   PaintMode mode_;
   ViewGenerator& generator_;
   PainterOptions options_;
+  // config_.trimap, except that editing turns the sentinel test off (sentinel_l1 = 0): the
+  // edited texture is complete, so a texel that merely looks like the sentinel colour is
+  // neither generated, nor replaced by the mean, nor filled at the end.
+  TrimapConfig trimap_;
   RasterFrame frame_;  // reused across views: saves allocating ~50 MB per 1200^2 view
 };
 

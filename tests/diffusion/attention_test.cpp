@@ -63,6 +63,26 @@ TEST(Attention, Bfloat16TiledIsWithinBfloat16Rounding) {
   }
 }
 
+TEST(Attention, OwnBf16SoftmaxMatchesTheStockOne) {
+  init_torch_runtime();
+  torch::NoGradGuard no_grad;
+  at::manual_seed(4);
+  // Key counts that are not a multiple of the kernel's 16 lanes, and large score ranges.
+  for (const Shape s : {Shape{2, 300, 1000, 2, 32}, Shape{1, 257, 77, 1, 64}}) {
+    auto q = (at::randn({s.B, s.Nq, s.heads * s.D}) * 3).to(at::kBFloat16);
+    auto k = (at::randn({s.B, s.Nk, s.heads * s.D}) * 3).to(at::kBFloat16);
+    auto v = at::randn({s.B, s.Nk, s.heads * s.D}).to(at::kBFloat16);
+    const double scale = 1.0 / std::sqrt(double(s.D));
+    const auto exact = attention_reference(q.to(at::kDouble), k.to(at::kDouble), v.to(at::kDouble), s.heads, scale, false);
+    AttentionTiling own{128, 0, false}, stock{128, 0, true};
+    const auto a = attention_tiled(q, k, v, s.heads, scale, own);
+    const auto b = attention_tiled(q, k, v, s.heads, scale, stock);
+    const double err_own = max_diff(a, exact), err_stock = max_diff(b, exact);
+    EXPECT_LE(err_own, std::max(1.5 * err_stock, 0.02)) << "stock " << err_stock;
+    EXPECT_LE(max_diff(a, b), 0.03);
+  }
+}
+
 TEST(Attention, DispatcherUsesTheDifferentiablePathWhenRecording) {
   init_torch_runtime();
   at::manual_seed(3);

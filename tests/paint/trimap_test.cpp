@@ -1,14 +1,25 @@
 // Synthetic trimap cases of issue 3 (a never-seen region is all generate; seen head-on then
-// obliquely is keep; seen obliquely then head-on is refine), the mode selection, crop and
-// checkerboard rules on small hand-checked inputs, and bad input.
+// obliquely is keep; seen obliquely then head-on is refine), the same rules on a real mesh
+// (CGAL's cow, two views of the default schedule, the first painted through the projection),
+// the mode selection, crop and checkerboard rules on small hand-checked inputs, and bad input.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <filesystem>
+
+#include "atlas/unwrap.h"
 #include "core/error.h"
 #include "image/ops.h"
+#include "io/mesh_io.h"
 #include "paint/checkerboard.h"
 #include "paint/crop.h"
 #include "paint/depth_prep.h"
+#include "paint/projection.h"
+#include "paint/texel_taps.h"
 #include "paint/trimap.h"
+#include "render/camera.h"
+#include "render/rasterizer.h"
+#include "support/test_support.h"
 
 namespace texture {
 namespace {
@@ -101,6 +112,164 @@ TEST(TrimapSynthetic, InitialTextureRefinesWithoutCacheAndEditNeedsTheEditMask) 
   // Bad angles are not refined in editing.
   in.z_normals = Image(kSize, kSize, 1, 0.35f);
   EXPECT_EQ(calculate_trimap(in, TrimapMode::scribble_edit, kCfg).refine.count(), 0u);
+}
+
+// --- A real mesh: CGAL's cow, views 0 and 1 of the default schedule ------------------------
+// The expectations are computed here from the rasteriser's per-pixel data (UVs, normal z,
+// mask) and the atlas texels, with brute-force window tests, never through calculate_trimap
+// or image/ops.
+
+// True when every pixel of the k x k window centred at (x, y) satisfies `pred` (pixels outside
+// the image satisfy it when `outside` is true).
+template <typename Pred>
+bool window_all(int x, int y, int k, int w, int h, bool outside, Pred pred) {
+  for (int dy = -(k / 2); dy <= k / 2; ++dy)
+    for (int dx = -(k / 2); dx <= k / 2; ++dx) {
+      const int xx = x + dx, yy = y + dy;
+      if (xx < 0 || yy < 0 || xx >= w || yy >= h) {
+        if (!outside) return false;
+        continue;
+      }
+      if (!pred(static_cast<std::size_t>(yy) * w + xx)) return false;
+    }
+  return true;
+}
+
+// Per pixel of a view: whether all / none of the texels its colour lookup reads (the bilinear
+// footprint of its UV, grid_sample's convention: x = u W - 0.5, y = (1 - v) H - 0.5, clamped)
+// hold a painted value. Recomputed here rather than through texel_taps.
+enum class Footprint : std::uint8_t { background, unpainted, painted, mixed };
+std::vector<Footprint> footprints(const RasterFrame& f, const std::vector<std::uint8_t>& painted, int n) {
+  std::vector<Footprint> out(f.pixels(), Footprint::background);
+  for (std::size_t i = 0; i < f.pixels(); ++i) {
+    if (!f.mask[i]) continue;
+    const float u = std::min(std::max(f.uv[2 * i], 0.f), 1.f), v = std::min(std::max(f.uv[2 * i + 1], 0.f), 1.f);
+    const float x = std::min(std::max(u * n - 0.5f, 0.f), n - 1.f), y = std::min(std::max((1 - v) * n - 0.5f, 0.f), n - 1.f);
+    const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+    int seen = 0, read = 0;
+    for (int dy = 0; dy <= 1; ++dy)
+      for (int dx = 0; dx <= 1; ++dx) {
+        // Corners past the last row / column, or with a (float) zero weight, are not read.
+        const float wx = dx ? x - x0 : 1 - (x - x0), wy = dy ? y - y0 : 1 - (y - y0);
+        if (x0 + dx >= n || y0 + dy >= n || wx * wy == 0.f) continue;
+        ++read;
+        seen += painted[static_cast<std::size_t>(y0 + dy) * n + x0 + dx];
+      }
+    out[i] = seen == 0 ? Footprint::unpainted : seen == read ? Footprint::painted : Footprint::mixed;
+  }
+  return out;
+}
+
+TEST(TrimapOnCgalMesh, CowSecondViewAgainstPerPixelExpectations) {
+  const std::filesystem::path cow = test::cgal_meshes_dir() / "cow.off";
+  ASSERT_TRUE(std::filesystem::exists(cow)) << cow;
+  MethodConfig cfg;
+  const int size = 384, n = 128;  // ~8 pixels per texel: the footprints are dense
+  Mesh mesh = load_mesh(cow.string());
+  UnwrapOptions uo;
+  uo.resolution = n;
+  unwrap(mesh, uo);
+  normalize_mesh(mesh, cfg.geometry.normalize_scale, cfg.geometry.normalize_y_shift);
+  const TrimapConfig& tc = cfg.trimap;
+  const Image background(size, size, 3, 0.5f);  // grey: far from the sentinel
+  Image atlas(n, n, 3), meta(n, n, 3, 0.f);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(n) * n; ++i)
+    for (int c = 0; c < 3; ++c) atlas.data[3 * i + c] = tc.default_color[c];
+
+  auto trimap_of = [&](const RasterFrame& f) {
+    const Image rgb_raw = render_from_frame(f, atlas, &background, true);
+    const Image meta_render = render_from_frame(f, meta, nullptr, false);
+    return calculate_trimap(trimap_inputs_from_render(f, rgb_raw, meta_render), TrimapMode::generation, tc);
+  };
+
+  // View 1: the atlas is empty, so every object pixel is an exact generate pixel and nothing
+  // is refined.
+  const RasterFrame f1 = rasterize(mesh, orbit_camera(cfg.camera.views[0], cfg.camera, size));
+  const Trimap t1 = trimap_of(f1);
+  ASSERT_GT(object_pixel_count(f1), 5000u);
+  for (std::size_t i = 0; i < f1.pixels(); ++i) {
+    ASSERT_EQ(t1.exact_generate.data[i], f1.mask[i]) << "pixel " << i;
+    if (f1.mask[i]) ASSERT_EQ(t1.update.data[i], 1) << "pixel " << i;
+  }
+  EXPECT_EQ(t1.refine.count(), 0u);
+
+  // Paint view 1 through the projection with colours far from the sentinel (green > 0.5).
+  Image painting(size, size, 3);
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      painting.at(x, y, 0) = 0.2f + 0.3f * x / size;
+      painting.at(x, y, 1) = 0.7f;
+      painting.at(x, y, 2) = 0.2f + 0.3f * y / size;
+    }
+  Image z1(size, size, 1);
+  for (std::size_t i = 0; i < f1.pixels(); ++i) z1.data[i] = std::min(std::max(f1.normal_z[i], 0.f), 1.f);
+  Image z_cache = render_from_frame(f1, meta, nullptr, false);
+  ProjectBackInputs pb{&f1, background, painting, t1.update, z1};
+  project_back(pb, z_cache, atlas, meta, cfg.projection);
+
+  // The painted texels, read off the atlas: everything that no longer holds the sentinel.
+  std::vector<std::uint8_t> painted(static_cast<std::size_t>(n) * n, 0);
+  for (std::size_t t = 0; t < painted.size(); ++t)
+    for (int c = 0; c < 3; ++c) painted[t] |= atlas.data[3 * t + c] != tc.default_color[c];
+
+  // View 2 (azimuth 45).
+  const RasterFrame f2 = rasterize(mesh, orbit_camera(cfg.camera.views[1], cfg.camera, size));
+  const Trimap t2 = trimap_of(f2);
+  const std::vector<Footprint> fp = footprints(f2, painted, n);
+  // The stored z-normal a pixel sees (the meta texture's render) and the new one.
+  const Image stored = render_from_frame(f2, meta, nullptr, false);
+  auto z_new = [&](std::size_t i) { return std::min(std::max(f2.normal_z[i], 0.f), 1.f); };
+  auto z_old = [&](std::size_t i) { return std::min(std::max(stored.data[i * stored.channels], 0.f), 1.f); };
+  auto better = [&](std::size_t i) { return f2.mask[i] && z_old(i) > 0.f && z_new(i) > z_old(i) + tc.z_update_thr; };
+  auto not_better = [&](std::size_t i) { return !f2.mask[i] || z_new(i) <= z_old(i) + tc.z_update_thr; };
+  // Pixels that may be generate: unpainted or partly painted footprints (a blend may or may
+  // not pass the sentinel test).
+  auto may_generate = [&](std::size_t i) { return fp[i] == Footprint::unpainted || fp[i] == Footprint::mixed; };
+
+  std::size_t n_generate = 0, n_keep = 0, n_refine = 0, n_refine_core = 0;
+  const int g = tc.generate_dilation, o = tc.refine_opening, e = tc.object_erosion;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * size + x;
+      // Generate exactly where the texels are unpainted.
+      if (fp[i] == Footprint::unpainted) {
+        ASSERT_EQ(t2.exact_generate.data[i], 1) << x << "," << y;
+        ++n_generate;
+      }
+      if (fp[i] == Footprint::painted || fp[i] == Footprint::background) ASSERT_EQ(t2.exact_generate.data[i], 0) << x << "," << y;
+      // Generate = the 19x19 neighbourhood of those pixels.
+      const bool near_unpainted = !window_all(x, y, g, size, size, true, [&](std::size_t j) { return !may_generate(j); });
+      if (!near_unpainted) ASSERT_EQ(t2.generate.data[i], 0) << x << "," << y;
+      const bool near_surely_unpainted =
+          !window_all(x, y, g, size, size, true, [&](std::size_t j) { return fp[j] != Footprint::unpainted; });
+      if (near_surely_unpainted) ASSERT_EQ(t2.generate.data[i], 1) << x << "," << y;
+      // Refine only where the new z-normal beats the stored one by the margin (the opening
+      // can only remove pixels), and certainly inside a 5x5 block of such pixels.
+      if (t2.refine.data[i]) {
+        ASSERT_TRUE(better(i)) << x << "," << y;
+        ++n_refine;
+      }
+      if (window_all(x, y, o, size, size, true, better)) {
+        ASSERT_EQ(t2.refine.data[i], 1) << x << "," << y;
+        ++n_refine_core;
+      }
+      // Keep: painted, the stored z-normal as good (within the margin), no unpainted pixel
+      // within the generate dilation and no refine candidate within the opening's reach.
+      if (fp[i] == Footprint::painted && !near_unpainted &&
+          window_all(x, y, 2 * o - 1, size, size, true, not_better)) {
+        ASSERT_EQ(t2.update.data[i], 0) << x << "," << y;
+        ++n_keep;
+      }
+      // Update = generate, or refine inside the 7x7-eroded object.
+      const bool inner = window_all(x, y, e, size, size, true, [&](std::size_t j) { return f2.mask[j] != 0; });
+      ASSERT_EQ(t2.update.data[i], t2.generate.data[i] || (t2.refine.data[i] && inner)) << x << "," << y;
+    }
+  // Each rule was exercised on a real number of pixels.
+  std::printf("cow view 2: %zu unpainted, %zu keep, %zu refine (%zu inside 5x5 blocks) pixels\n", n_generate, n_keep,
+              n_refine, n_refine_core);
+  EXPECT_GT(n_generate, 300u);
+  EXPECT_GT(n_keep, 500u);
+  EXPECT_GT(n_refine_core, 100u);
 }
 
 TEST(TrimapMode, FromReferenceFlags) {

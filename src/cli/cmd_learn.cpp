@@ -1,0 +1,122 @@
+// `texture learn MESH -o CONCEPT_DIR --depth-model DIR`: learn a textured mesh as a concept
+// (METHOD.md s5): renders of augmented copies (transfer/dataset.h) train new tokens and the
+// depth UNet (transfer/trainer.h); `texture paint NEW_MESH --concept CONCEPT_DIR` uses it.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <memory>
+#include <optional>
+
+#include "cli/registry.h"
+#include "core/error.h"
+#include "core/interrupt.h"
+#include "core/method_config.h"
+#include "diffusion/runtime.h"
+#include "transfer/dataset.h"
+#include "transfer/trainer.h"
+
+namespace texture::cli {
+namespace {
+
+struct LearnArgs {
+  std::string mesh, out, depth_model, config_file, init_word, dtype = "fp32", device = "auto", up = "y";
+  std::optional<long long> steps;
+  std::optional<int> images_per_direction, image_size;
+  long long seed = 0;
+  long long checkpoint_every = 500;
+  bool resume = false, gradient_checkpointing = false, quiet = false;
+  int threads = 0;
+};
+
+std::uint64_t mix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+void run(const LearnArgs& a) {
+  install_interrupt_handler();
+  diffusion::init_torch_runtime(a.threads);
+  MethodConfig config = a.config_file.empty() ? MethodConfig() : load_method_config(a.config_file);
+  if (!a.init_word.empty()) config.transfer.init_word = a.init_word;
+  if (a.images_per_direction) config.transfer.dataset_images_per_direction = *a.images_per_direction;
+  if (a.image_size) config.transfer.dataset_image_size = *a.image_size;
+  if (a.seed < 0) fail("--seed must be non-negative");
+  if (a.checkpoint_every < 0) fail("--checkpoint-every must be non-negative");
+  const long long steps = a.steps ? *a.steps : config.transfer.max_train_steps;
+  if (steps < 0) fail("--steps must be non-negative");
+
+  // The mesh first: an untextured mesh fails before seconds of model loading.
+  TexturedMesh source = load_textured_mesh(a.mesh, MeshLoadOptions{a.up, true});
+  TrainerOptions t;
+  t.depth_model = a.depth_model;
+  t.concept_dir = a.out;
+  t.seed = static_cast<std::uint64_t>(a.seed);
+  t.dtype = a.dtype;
+  t.device = a.device;
+  t.gradient_checkpointing = a.gradient_checkpointing;
+  t.resume = a.resume;
+  t.checkpoint_every = a.checkpoint_every;
+  t.quiet = a.quiet;
+  if (!a.resume && a.depth_model.empty()) fail("--depth-model is required");
+  ConceptTrainer trainer(config, t);
+
+  DatasetOptions d;
+  d.images_per_direction = config.transfer.dataset_images_per_direction;
+  d.seed = trainer.seed();  // on --resume the concept's seed: the same images as before
+  d.latent_size = static_cast<int>(config.transfer.dataset_image_size / trainer.vae_downsample_factor());
+  const ConceptDataset dataset(std::move(source), config, d);
+  const std::uint64_t order_seed = mix(trainer.seed() ^ 0x5eedull);
+  // Step k trains on a pseudo-random image of the set, a pure function of (seed, k).
+  const ExampleSource examples = [&](std::int64_t k) {
+    const int index = static_cast<int>(mix(order_seed + static_cast<std::uint64_t>(k)) % static_cast<std::uint64_t>(dataset.size()));
+    TrainingSample s = dataset.sample(index);
+    return TrainExample{std::move(s.image), std::move(s.depth), s.direction_word};
+  };
+  if (!a.quiet)
+    std::fprintf(stderr, "learn: %d images (%d per direction), tokens", dataset.size(), dataset.images_per_direction());
+  if (!a.quiet) {
+    for (const auto& tok : trainer.tokens()) std::fprintf(stderr, " %s", tok.c_str());
+    std::fprintf(stderr, ", from step %lld to %lld\n", static_cast<long long>(trainer.steps_done()), steps);
+  }
+  const TrainReport r = trainer.train(examples, steps);
+  if (r.interrupted) {
+    std::fprintf(stderr, "learn: interrupted at step %lld; continue with --resume\n", static_cast<long long>(r.steps_done));
+    return;
+  }
+  std::printf("%s\n", a.out.c_str());
+}
+
+void setup(CLI::App& app) {
+  auto a = std::make_shared<LearnArgs>();
+  auto* cmd = app.add_subcommand("learn", "Learn a textured mesh as a concept for `paint --concept` (texture transfer)");
+  cmd->add_option("mesh", a->mesh, "Textured mesh (OBJ+MTL with map_Kd, or GLB with a base-colour texture)")->required();
+  cmd->add_option("-o,--output", a->out, "Concept folder to write (and to continue with --resume)")->required();
+  cmd->add_option("--depth-model", a->depth_model, "Depth model: diffusers folder or Hugging Face repo id (cache)");
+  cmd->add_option("--steps", a->steps, "Total training steps (transfer.max_train_steps; reference 10000)");
+  cmd->add_option("--images-per-direction", a->images_per_direction,
+                  "Rendered images per direction (transfer.dataset_images_per_direction; reference 256)");
+  cmd->add_option("--image-size", a->image_size, "Training image size (transfer.dataset_image_size; 512)");
+  cmd->add_option("--init-word", a->init_word, "Word the texture token starts from (transfer.init_word)");
+  cmd->add_option("--seed", a->seed, "Seed of the data set and of every training draw")->capture_default_str();
+  cmd->add_flag("--resume", a->resume,
+                "Continue the training saved in the -o folder (its seed; give the same data-set flags)");
+  cmd->add_option("--checkpoint-every", a->checkpoint_every, "Save the concept every N steps (0 = at the end)")
+      ->capture_default_str();
+  cmd->add_option("--dtype", a->dtype, "Compute dtype: fp32 | bf16 (CPU autocast) | fp16 (CUDA autocast) | auto")
+      ->capture_default_str();
+  cmd->add_option("--device", a->device, "auto | cpu | cuda")->capture_default_str();
+  cmd->add_flag("--gradient-checkpointing", a->gradient_checkpointing,
+                "Recompute UNet block activations in the backward pass (less memory, ~1 more forward)");
+  cmd->add_option("--config", a->config_file, "Config file (JSON or YAML) with MethodConfig keys");
+  cmd->add_option("--up", a->up, "Up axis of the input mesh: y | z")->check(CLI::IsMember({"y", "z"}));
+  cmd->add_option("--threads", a->threads, "Intra-op threads (0 = all cores)");
+  cmd->add_flag("-q,--quiet", a->quiet, "No progress output");
+  cmd->callback([a] { run(*a); });
+}
+
+TEXTURE_COMMAND("learn", setup);
+
+}  // namespace
+}  // namespace texture::cli

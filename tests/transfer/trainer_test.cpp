@@ -1,0 +1,194 @@
+// The concept trainer on the tiny depth model: training lowers the loss, only the new token
+// rows of the embedding table change, the saved concept reloads to the same outputs, and a
+// resumed run ends exactly where an uninterrupted one does.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include <ATen/ATen.h>
+#include <ATen/autocast_mode.h>
+#include <torch/utils.h>
+
+#include "core/error.h"
+#include "diffusion/clip_text.h"
+#include "diffusion/concept.h"
+#include "diffusion/model_folder.h"
+#include "diffusion/tokenizer.h"
+#include "diffusion/unet.h"
+#include "pipeline/pipeline_fixtures.h"
+#include "transfer/trainer.h"
+
+namespace texture {
+namespace {
+namespace fs = std::filesystem;
+using namespace texture::diffusion;
+
+std::string depth_model() { return (test::tiny_models_dir() / "depth").string(); }
+
+// Four fixed 64 px examples (8x8 latents with the tiny VAE): smooth colour patterns and a
+// depth ramp, one per direction.
+std::vector<TrainExample> tiny_examples() {
+  std::vector<TrainExample> out;
+  const char* dirs[] = {"front", "left", "back", "overhead"};
+  for (int e = 0; e < 4; ++e) {
+    TrainExample ex{Image(64, 64, 3), Image(8, 8, 1), dirs[e]};
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 64; ++x)
+        for (int c = 0; c < 3; ++c)
+          ex.image.at(x, y, c) = 0.5f + 0.4f * std::sin(0.2f * float(x + e * 7) * float(c + 1) + 0.1f * float(y));
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 8; ++x) ex.depth.at(x, y) = -1.f + 2.f * float(x + y) / 14.f;
+    out.push_back(std::move(ex));
+  }
+  return out;
+}
+
+// The reference lr (5e-6) moves a random tiny model too little to measure in 50 steps.
+MethodConfig fast_training_config() {
+  MethodConfig c;
+  c.transfer.learning_rate = 1e-3f;
+  c.transfer.init_word = "cat";
+  return c;
+}
+
+TrainerOptions options_for(const fs::path& dir) {
+  TrainerOptions o;
+  o.depth_model = depth_model();
+  o.concept_dir = dir.string();
+  o.seed = 7;
+  o.quiet = true;
+  o.checkpoint_every = 0;
+  return o;
+}
+
+float mean_eval_loss(ConceptTrainer& t, const std::vector<TrainExample>& examples) {
+  double s = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < examples.size(); ++i)
+    for (int k = 0; k < 4; ++k, ++n) s += t.loss(examples[i], 100000 + 10 * static_cast<std::int64_t>(i) + k);
+  return static_cast<float>(s / n);
+}
+
+TEST(ConceptTrainer, LowersTheLossChangesOnlyNewRowsAndReloads) {
+  const auto dir = test::temp_dir("trainer_learn") / "concept";
+  const auto examples = tiny_examples();
+  ConceptTrainer trainer(fast_training_config(), options_for(dir));
+  ASSERT_EQ(trainer.tokens().size(), 7u);
+  EXPECT_EQ(trainer.tokens()[0], "<front>");
+  EXPECT_EQ(trainer.tokens()[6], "<S_texture>");
+  EXPECT_EQ(trainer.prompt("left"), "a <left> photo of a <S_texture>");
+  const auto base = trainer.first_new_token_id();
+  const at::Tensor table0 = trainer.text_encoder().token_embedding().detach().clone();
+  auto stock = load_clip_text(ModelFolder::open(depth_model()).text_encoder, at::kFloat, at::kCPU);
+  ASSERT_EQ(table0.size(0), stock->token_embedding().size(0) + 7);
+
+  const float before = mean_eval_loss(trainer, examples);
+  const TrainReport r = trainer.train([&](std::int64_t k) { return examples[static_cast<std::size_t>(k % 4)]; }, 50);
+  EXPECT_EQ(r.steps_done, 50);
+  EXPECT_EQ(r.losses.size(), 50u);
+  EXPECT_FALSE(r.interrupted);
+  const float after = mean_eval_loss(trainer, examples);
+  EXPECT_LT(after, 0.9f * before) << "before " << before << ", after " << after;
+
+  const at::Tensor table = trainer.text_encoder().token_embedding().detach();
+  EXPECT_TRUE(at::equal(table.narrow(0, 0, base), stock->token_embedding().detach()));  // bit-identical
+  // The new rows train (those of <right> and <bottom>, absent from the examples, only decay).
+  for (int i = 0; i < 7; ++i)
+    EXPECT_FALSE(at::equal(table[base + i], table0[base + i])) << trainer.tokens()[static_cast<std::size_t>(i)];
+  const float used_change = (table[base] - table0[base]).abs().max().item<float>();
+  const float unused_change = (table[base + 3] - table0[base + 3]).abs().max().item<float>();
+  EXPECT_GT(used_change, 10 * unused_change);
+
+  // The saved concept gives the same text embeddings and the same UNet output.
+  const Concept concept = load_concept(dir.string());
+  EXPECT_EQ(concept.manifest.training_steps, 50);
+  EXPECT_TRUE(concept.manifest.loss.contains("mean_last_100"));
+  auto tok = ClipTokenizer::load(ModelFolder::open(depth_model()).tokenizer);
+  auto te = load_clip_text(ModelFolder::open(depth_model()).text_encoder, at::kFloat, at::kCPU);
+  apply_concept_tokens(concept, tok, *te);
+  EXPECT_TRUE(at::equal(te->token_embedding(), table));
+  const std::string prompt = trainer.prompt("back");
+  torch::NoGradGuard no_grad;
+  const auto ids = at::tensor(tok.tokenize_padded(prompt, TokenizerMode::HfSd2), at::kLong).unsqueeze(0);
+  const at::Tensor text_reloaded = te->forward(ids);
+  const at::Tensor text_trained = trainer.encode_prompt(prompt);
+  EXPECT_TRUE(at::equal(text_reloaded, text_trained));
+  auto unet = load_unet(concept.unet_dir(), at::kFloat, at::kCPU, 5);
+  at::manual_seed(3);
+  const auto x = at::randn({1, 5, 8, 8});
+  const auto t = at::tensor({500}, at::kLong);
+  trainer.unet().eval();
+  EXPECT_TRUE(at::equal(unet->forward(x, t, text_trained), trainer.unet().forward(x, t, text_trained)));
+  // And not the stock UNet's output: the UNet trained too (DreamBooth).
+  auto stock_unet = load_unet(ModelFolder::open(depth_model()).unet, at::kFloat, at::kCPU, 5);
+  EXPECT_FALSE(at::allclose(stock_unet->forward(x, t, text_trained), unet->forward(x, t, text_trained)));
+}
+
+TEST(ConceptTrainer, ResumeEqualsUninterrupted) {
+  const auto examples = tiny_examples();
+  const auto source = [&](std::int64_t k) { return examples[static_cast<std::size_t>((k * 3) % 4)]; };
+  const auto root = test::temp_dir("trainer_resume");
+  {
+    ConceptTrainer whole(fast_training_config(), options_for(root / "whole"));
+    whole.train(source, 6);
+  }
+  {
+    ConceptTrainer first(fast_training_config(), options_for(root / "split"));
+    EXPECT_EQ(first.train(source, 3).steps_done, 3);
+  }
+  auto o = options_for(root / "split");
+  o.resume = true;
+  o.depth_model = "";  // taken from the concept
+  o.seed = 12345;      // ignored: the concept's seed continues
+  ConceptTrainer second(fast_training_config(), o);
+  EXPECT_EQ(second.steps_done(), 3);
+  EXPECT_EQ(second.train(source, 6).losses.size(), 3u);
+
+  const Concept a = load_concept((root / "whole").string()), b = load_concept((root / "split").string());
+  EXPECT_EQ(b.manifest.training_steps, 6);
+  ASSERT_EQ(a.embeddings.size(), b.embeddings.size());
+  for (std::size_t i = 0; i < a.embeddings.size(); ++i)
+    EXPECT_TRUE(at::equal(a.embeddings[i], b.embeddings[i])) << a.manifest.tokens[i].token;
+  auto ua = load_unet(a.unet_dir(), at::kFloat, at::kCPU, 5), ub = load_unet(b.unet_dir(), at::kFloat, at::kCPU, 5);
+  const auto pa = ua->named_parameters(), pb = ub->named_parameters();
+  for (const auto& p : pa) EXPECT_TRUE(at::equal(p.value(), pb[p.key()])) << p.key();
+  EXPECT_EQ(a.manifest.loss, b.manifest.loss);
+}
+
+TEST(ConceptTrainer, Bf16AutocastTrainsWithFp32MasterWeights) {
+  const auto examples = tiny_examples();
+  auto o = options_for(test::temp_dir("trainer_bf16") / "concept");
+  o.dtype = "bf16";
+  o.gradient_checkpointing = true;
+  ConceptTrainer trainer(fast_training_config(), o);
+  const float fp32_free = trainer.step(examples[0], 0);
+  EXPECT_TRUE(std::isfinite(fp32_free));
+  EXPECT_TRUE(std::isfinite(trainer.step(examples[1], 1)));
+  for (const auto& p : trainer.unet().parameters()) ASSERT_EQ(p.scalar_type(), at::kFloat);
+  EXPECT_EQ(trainer.text_encoder().token_embedding().scalar_type(), at::kFloat);
+  EXPECT_FALSE(at::autocast::is_cpu_enabled());  // restored after the step
+}
+
+TEST(ConceptTrainer, BadInputsAreErrors) {
+  const auto root = test::temp_dir("trainer_errors");
+  auto o = options_for(root / "c");
+  o.depth_model = (test::tiny_models_dir() / "inpaint").string();
+  EXPECT_THROW(ConceptTrainer(fast_training_config(), o), Error);  // not a depth model
+  o = options_for(root / "missing");
+  o.resume = true;
+  EXPECT_THROW(ConceptTrainer(fast_training_config(), o), Error);  // nothing to resume
+  ConceptTrainer trainer(fast_training_config(), options_for(root / "ok"));
+  auto ex = tiny_examples()[0];
+  ex.depth = Image(4, 4, 1);
+  EXPECT_THROW(trainer.step(ex, 0), Error);
+  ex = tiny_examples()[0];
+  ex.direction = "sideways";
+  EXPECT_THROW(trainer.step(ex, 0), Error);
+  ex = tiny_examples()[0];
+  ex.image = Image(60, 60, 3);
+  EXPECT_THROW(trainer.step(ex, 0), Error);
+}
+
+}  // namespace
+}  // namespace texture

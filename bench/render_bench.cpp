@@ -12,6 +12,7 @@
 #include <random>
 #include <string>
 
+#include "core/memory.h"
 #include "core/method_config.h"
 #include "geometry/mesh.h"
 #include "io/mesh_io.h"
@@ -141,4 +142,13 @@ BENCHMARK(BM_RenderColorOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// As the CLI does: freed buffers stay in the heap (core/memory.h), so the per-view images are
+// not page-faulted in anew on every iteration.
+int main(int argc, char** argv) {
+  texture::keep_freed_memory_for_reuse();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -8,6 +8,7 @@
 
 #include "cli/registry.h"
 #include "core/error.h"
+#include "core/memory.h"
 
 namespace texture::cli {
 namespace {
@@ -29,6 +30,7 @@ void setup_all_commands(CLI::App& app) {
 }  // namespace texture::cli
 
 int main(int argc, char** argv) {
+  texture::keep_freed_memory_for_reuse();
   CLI::App app{"texture.cpp: text-guided texturing of 3D meshes (TEXTure) in native C++"};
   app.set_version_flag("--version", std::string("texture ") + TEXTURE_VERSION);
   app.require_subcommand(1);

@@ -5,6 +5,8 @@
 // The mesh is unwrapped once (atlas/unwrap.h) before timing.
 #include <benchmark/benchmark.h>
 
+#include "bench_main.h"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,7 +15,6 @@
 #include <memory>
 
 #include "atlas/unwrap.h"
-#include "core/memory.h"
 #include "core/method_config.h"
 #include "image/ops.h"
 #include "io/mesh_io.h"
@@ -182,13 +183,4 @@ BENCHMARK(BM_Blur1200)->Unit(benchmark::kMillisecond);
 }  // namespace
 }  // namespace texture
 
-// As the CLI does: freed buffers stay in the heap (core/memory.h), so the per-view images are
-// not page-faulted in anew on every iteration.
-int main(int argc, char** argv) {
-  texture::keep_freed_memory_for_reuse();
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+TEXTURE_BENCHMARK_MAIN()

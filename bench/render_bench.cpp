@@ -4,6 +4,8 @@
 //   build-NAME/bench/render_bench --benchmark_min_time=2
 #include <benchmark/benchmark.h>
 
+#include "bench_main.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -12,7 +14,6 @@
 #include <random>
 #include <string>
 
-#include "core/memory.h"
 #include "core/method_config.h"
 #include "geometry/mesh.h"
 #include "io/mesh_io.h"
@@ -142,13 +143,4 @@ BENCHMARK(BM_RenderColorOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
-// As the CLI does: freed buffers stay in the heap (core/memory.h), so the per-view images are
-// not page-faulted in anew on every iteration.
-int main(int argc, char** argv) {
-  texture::keep_freed_memory_for_reuse();
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+TEXTURE_BENCHMARK_MAIN()

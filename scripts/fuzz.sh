@@ -20,6 +20,10 @@ targets=()
 for src in "$here"/fuzz/*_fuzz.cpp; do targets+=("$(basename "$src" .cpp)"); done
 cmake --build "$build" -j "$(nproc)" --target make_fuzz_seeds "${targets[@]}"
 
+# A fixed libFuzzer seed (TEXTURE_FUZZ_SEED, default 1) makes the mutation sequence from the
+# same corpus repeatable, so a CI run explores what the last local run explored; set it to 0
+# for a random seed when hunting for new crashes.
+seed="${TEXTURE_FUZZ_SEED:-1}"
 mkdir -p "$build/artifacts"
 status=0
 for target in "${targets[@]}"; do
@@ -36,7 +40,7 @@ for target in "${targets[@]}"; do
   # error paths (e.g. malformed ascii STL), which is not a safety problem and not our code.
   leaks=1
   if [ "$target" = mesh_loader_fuzz ]; then leaks=0; fi
-  if ! ASAN_OPTIONS="detect_leaks=$leaks" "$build/fuzz/$target" "$corpus" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -detect_leaks=$leaks \
+  if ! ASAN_OPTIONS="detect_leaks=$leaks" "$build/fuzz/$target" "$corpus" -max_total_time="$seconds" -seed="$seed" -timeout=10 -rss_limit_mb=2048 -detect_leaks=$leaks \
       -max_len=65536 -artifact_prefix="$build/artifacts/$target-" -print_final_stats=1 2>"$build/$target.log"; then
     echo "fuzz.sh: $target FAILED (log: $build/$target.log, reproducer in $build/artifacts/)" >&2
     tail -40 "$build/$target.log" >&2

@@ -726,6 +726,13 @@ class GltfChecker {
       const bool has_view = index(im, "bufferView", "bufferViews", name("images", i), view);
       const auto* uri = member("uri", im);
       if (!has_view && (!uri || !uri->is_string())) fail_file(path_, name("images", i) + " has neither uri nor bufferView");
+      // assimp 5.2 takes the file extension of an embedded image from what follows the '/'
+      // of its mimeType without checking there is one (a read of address 1: found by the
+      // fuzzer). The spec requires mimeType with a bufferView, and it names an image type.
+      const auto* mime = member("mimeType", im);
+      if ((has_view || mime) &&
+          (!mime || !mime->is_string() || mime->get<std::string>().find('/') == std::string::npos))
+        fail_file(path_, name("images", i) + " needs a mimeType such as image/png");
     }
     for (size_t i = 0; i < count("textures"); ++i) {
       size_t s = 0;

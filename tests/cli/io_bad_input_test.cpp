@@ -111,6 +111,12 @@ std::vector<BadInput> cases() {
            j["accessors"][idx]["bufferView"] = 0;  // float bits read as indices: huge values
          }));
        }},
+      {"glb_image_mimetype_without_slash", "mimeType", [](auto d) {  // crashed assimp (fuzzer)
+         return file(d, "m.glb", test::edit_glb(good_glb(d), [](nlohmann::json& j) { j["images"][0]["mimeType"] = "png"; }));
+       }},
+      {"glb_image_view_without_mimetype", "mimeType", [](auto d) {
+         return file(d, "m.glb", test::edit_glb(good_glb(d), [](nlohmann::json& j) { j["images"][0].erase("mimeType"); }));
+       }},
       {"no_faces_obj", "no faces", [](auto d) { return file(d, "n.obj", kTri); }},
       {"no_faces_off", "no faces", [](auto d) { return file(d, "n.off", "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n"); }},
       {"no_faces_ply", "no faces", [](auto d) {

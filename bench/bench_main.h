@@ -1,10 +1,32 @@
-// The main() of every benchmark binary: as the CLI does, freed buffers stay in the heap
-// (core/memory.h), so per-view images are not page-faulted in anew on every iteration.
+// Shared by the benchmark binaries: the CGAL meshes, and main(). In main, as the CLI does,
+// freed buffers stay in the heap (core/memory.h), so per-view images are not page-faulted in
+// anew on every iteration.
 #pragma once
 
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
 #include "core/memory.h"
+
+namespace texture::bench {
+
+// DIR/data/meshes/NAME.off from Debian's libcgal-demo, extracted once into the temp folder.
+inline std::string cgal_mesh_path(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "texture-bench-cgal";
+  const std::filesystem::path mesh = dir / "data" / "meshes" / (name + ".off");
+  if (!std::filesystem::exists(mesh)) {
+    std::filesystem::create_directories(dir);
+    const std::string cmd = "tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C '" + dir.string() + "' data/meshes";
+    if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "could not extract the CGAL meshes\n");
+  }
+  return mesh.string();
+}
+
+}  // namespace texture::bench
 
 #define TEXTURE_BENCHMARK_MAIN()                                          \
   int main(int argc, char** argv) {                                       \

@@ -38,14 +38,7 @@ struct Scene {
 
 std::string bunny_path() {
   if (const char* p = std::getenv("TEXTURE_BENCH_MESH")) return p;
-  const fs::path dir = fs::temp_directory_path() / "texture-bench-cgal";
-  const fs::path mesh = dir / "data" / "meshes" / "bunny00.off";
-  if (!fs::exists(mesh)) {
-    fs::create_directories(dir);
-    const std::string cmd = "tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C '" + dir.string() + "' data/meshes";
-    if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "could not extract the CGAL meshes\n");
-  }
-  return mesh.string();
+  return bench::cgal_mesh_path("bunny00");
 }
 
 Scene& scene() {

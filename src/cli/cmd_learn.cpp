@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/method_config.h"
+#include "core/seed_mix.h"
 #include "diffusion/runtime.h"
 #include "transfer/dataset.h"
 #include "transfer/trainer.h"
@@ -27,13 +28,6 @@ struct LearnArgs {
   bool resume = false, gradient_checkpointing = false, quiet = false;
   int threads = 0;
 };
-
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 void run(const LearnArgs& a) {
   install_interrupt_handler();
@@ -67,10 +61,10 @@ void run(const LearnArgs& a) {
   d.seed = trainer.seed();  // on --resume the concept's seed: the same images as before
   d.latent_size = static_cast<int>(config.transfer.dataset_image_size / trainer.vae_downsample_factor());
   const ConceptDataset dataset(std::move(source), config, d);
-  const std::uint64_t order_seed = mix(trainer.seed() ^ 0x5eedull);
+  const std::uint64_t order_seed = splitmix64(trainer.seed() ^ 0x5eedull);
   // Step k trains on a pseudo-random image of the set, a pure function of (seed, k).
   const ExampleSource examples = [&](std::int64_t k) {
-    const int index = static_cast<int>(mix(order_seed + static_cast<std::uint64_t>(k)) % static_cast<std::uint64_t>(dataset.size()));
+    const int index = static_cast<int>(splitmix64(order_seed + static_cast<std::uint64_t>(k)) % static_cast<std::uint64_t>(dataset.size()));
     TrainingSample s = dataset.sample(index);
     return TrainExample{std::move(s.image), std::move(s.depth), s.direction_word};
   };

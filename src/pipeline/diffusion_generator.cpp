@@ -13,6 +13,7 @@
 #include "core/file_util.h"
 #include "diffusion/clip_text.h"
 #include "diffusion/concept.h"
+#include "diffusion/image_tensor.h"
 #include "diffusion/model_folder.h"
 #include "diffusion/runtime.h"
 #include "diffusion/schedulers.h"
@@ -46,27 +47,6 @@ std::string view_prompt(const std::string& prompt, const std::string& direction,
   const auto brace = prompt.find("{}");
   if (brace != std::string::npos) return prompt.substr(0, brace) + direction + prompt.substr(brace + 2);
   return prompt + ", " + direction + " view";
-}
-
-at::Tensor image_tensor(const Image& image) {
-  // HWC floats -> [1, C, H, W]
-  return torch::from_blob(const_cast<float*>(image.data.data()), {image.height, image.width, image.channels},
-                          torch::kFloat)
-      .permute({2, 0, 1})
-      .unsqueeze(0)
-      .contiguous();
-}
-
-at::Tensor mask_tensor(const Mask& mask) {
-  return torch::from_blob(const_cast<std::uint8_t*>(mask.data.data()), {1, 1, mask.height, mask.width}, torch::kUInt8)
-      .to(torch::kFloat);
-}
-
-Image tensor_image(const at::Tensor& t) {  // [1, C, H, W] -> HWC float image
-  const at::Tensor hwc = t.detach().to(torch::kFloat).squeeze(0).permute({1, 2, 0}).contiguous();
-  Image out(static_cast<int>(hwc.size(1)), static_cast<int>(hwc.size(0)), static_cast<int>(hwc.size(2)));
-  std::memcpy(out.data.data(), hwc.data_ptr<float>(), out.data.size() * sizeof(float));
-  return out;
 }
 
 }  // namespace
@@ -171,13 +151,13 @@ Image DiffusionViewGenerator::generate(const ViewDiffusionInput& input, const st
   const auto t0 = std::chrono::steady_clock::now();
   TextureSamplerInputs in;
   in.text_embeddings = m.embeddings_for(input.direction);
-  in.image = image_tensor(input.rgb_crop);
+  in.image = image_to_tensor(input.rgb_crop);
   in.latent_size = m.config.crop.image_size / m.vae->downsample_factor();
   // The depth preparation of paint/depth_prep.h: the code the reference fixture checks.
   const Image depth_latent = prepare_depth(input.depth_crop, static_cast<int>(in.latent_size));
-  in.depth_latent = image_tensor(depth_latent);
-  in.update_mask = mask_tensor(input.update_crop);
-  if (!input.checker_mask.empty()) in.check_mask = mask_tensor(input.checker_mask);
+  in.depth_latent = image_to_tensor(depth_latent);
+  in.update_mask = mask_to_tensor(input.update_crop);
+  if (!input.checker_mask.empty()) in.check_mask = mask_to_tensor(input.checker_mask);
   in.image_size = m.config.crop.image_size;
   // The same seeded noise for every view (METHOD.md s4.4); the posterior draws depend on the
   // view only, so a resumed run draws exactly what an uninterrupted one would.
@@ -191,7 +171,7 @@ Image DiffusionViewGenerator::generate(const ViewDiffusionInput& input, const st
   auto scheduler = make_scheduler(m.scheduler_config);
   const TextureSamplerResult r = texture_img2img_step(models, *scheduler, in, options, on_step);
   m.seconds["sampling"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return tensor_image(r.target_rgb);
+  return tensor_to_image(r.target_rgb);
 }
 
 }  // namespace texture

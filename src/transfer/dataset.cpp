@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/seed_mix.h"
 #include "image/mask.h"
 #include "image/ops.h"
 #include "paint/crop.h"
@@ -32,10 +33,7 @@ constexpr float kFitMarginPixels = 4.f;
 // One independent stream per (seed, index): splitmix64's finaliser over the seed and the
 // index, so neighbouring indices and seeds give unrelated streams.
 std::uint64_t sample_stream_seed(std::uint64_t seed, int index) {
-  std::uint64_t z = seed ^ (0x9E3779B97F4A7C15ull * (static_cast<std::uint64_t>(index) + 1));
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
+  return mix64(seed ^ (kGoldenGamma * (static_cast<std::uint64_t>(index) + 1)));
 }
 
 void check_dataset_numbers(const MethodConfig& config, const DatasetOptions& options) {

@@ -19,15 +19,18 @@
 #include "core/file_util.h"
 #include "core/interrupt.h"
 #include "core/progress.h"
+#include "core/seed_mix.h"
 #include "diffusion/autocast_kernels.h"
 #include "diffusion/clip_text.h"
 #include "diffusion/concept.h"
+#include "diffusion/image_tensor.h"
 #include "diffusion/model_folder.h"
 #include "diffusion/runtime.h"
 #include "diffusion/schedulers.h"
 #include "diffusion/tokenizer.h"
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
+#include "transfer/dataset.h"
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -36,22 +39,6 @@ namespace texture {
 namespace {
 
 using namespace texture::diffusion;
-
-const char* kViewDirections[6] = {"front", "left", "back", "right", "overhead", "bottom"};
-
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
-at::Tensor image_tensor(const Image& image) {  // HWC -> [1, C, H, W] float32 (a copy)
-  return at::from_blob(const_cast<float*>(image.data.data()), {image.height, image.width, image.channels}, at::kFloat)
-      .permute({2, 0, 1})
-      .unsqueeze(0)
-      .clone();
-}
 
 // Autocast for the forward passes of one step: bf16 on the CPU, fp16 on CUDA; off for fp32.
 // Restores the previous state and drops autocast's weight-cast cache (the weights change
@@ -170,12 +157,12 @@ struct ConceptTrainer::Impl {
     at::Tensor latents;
     {
       torch::NoGradGuard no_grad;
-      const at::Tensor x = image_tensor(ex.image).to(device) * 2 - 1;
+      const at::Tensor x = image_to_tensor(ex.image).to(device) * 2 - 1;
       latents = (vae->encode(x).sample(posterior_noise) * vae->scaling_factor()).to(at::kFloat);
     }
     const at::Tensor noisy = latents * sqrt_a + noise * sqrt_1ma;
     const at::Tensor target = v_prediction ? noise * sqrt_a - latents * sqrt_1ma : noise;
-    const at::Tensor depth = image_tensor(ex.depth).to(device);
+    const at::Tensor depth = image_to_tensor(ex.depth).to(device);
     const at::Tensor context = encode(prompt_text);
     const at::Tensor pred = unet->forward(at::cat({noisy, depth}, 1), t.to(device), context);
     return at::mse_loss(pred.to(at::kFloat), target);
@@ -303,7 +290,7 @@ ConceptTrainer::ConceptTrainer(const MethodConfig& config, const TrainerOptions&
     const std::string init_word = tc.init_word;
     if (init_word.empty()) fail("config: transfer.init_word is empty");
     std::vector<at::Tensor> rows;
-    for (const char* d : kViewDirections) {
+    for (const char* d : kConceptDirections) {
       m.tokens.push_back({view_token_for(d), "view", d, d});
       rows.push_back(m.word_embedding(d));
     }

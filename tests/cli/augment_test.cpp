@@ -14,6 +14,7 @@
 
 namespace texture {
 namespace {
+using test::extents;
 
 namespace fs = std::filesystem;
 
@@ -23,15 +24,6 @@ fs::path write_bumpy_sphere(const fs::path& dir) {
   const fs::path path = dir / "sphere.obj";
   save_obj(path.string(), m, nullptr);
   return path;
-}
-
-Eigen::Vector3d extents(const Mesh& m) {
-  Eigen::Vector3f lo = m.positions[0], hi = m.positions[0];
-  for (const auto& p : m.positions) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  return (hi - lo).cast<double>();
 }
 
 TEST(CliAugment, WritesADeterministicCopyWithTheSameFaces) {

@@ -10,6 +10,7 @@
 
 namespace texture {
 namespace {
+using test::extents;
 
 // A sphere with a few bumps, so the eigenvalues are simple and the shape is not trivial.
 Mesh bumpy_sphere() {
@@ -192,15 +193,6 @@ TEST(SpectralAugmentation, RadiusFollowsTheChosenEigenfunctions) {
   const double scale = radius.dot(expected) / expected.dot(expected);
   EXPECT_LT((radius - scale * expected).cwiseAbs().maxCoeff(), 0.01 * cfg.geometry.normalize_scale);
   EXPECT_GT(field.cwiseAbs().maxCoeff(), 0.3) << "the deformation is not small";
-}
-
-Eigen::Vector3d extents(const Mesh& m) {
-  Eigen::Vector3f lo = m.positions[0], hi = m.positions[0];
-  for (const auto& p : m.positions) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  return (hi - lo).cast<double>();
 }
 
 TEST(AxisAugmentation, StretchesOneAxisAndSquashesAnother) {

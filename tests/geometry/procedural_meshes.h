@@ -148,4 +148,14 @@ inline Mesh uv_sphere(int rings = 24, int segments = 48) {
   return m;
 }
 
+// Size of the axis-aligned bounding box of the positions.
+inline Eigen::Vector3d extents(const Mesh& m) {
+  Eigen::Vector3f lo = m.positions[0], hi = m.positions[0];
+  for (const auto& p : m.positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return (hi - lo).cast<double>();
+}
+
 }  // namespace texture::test

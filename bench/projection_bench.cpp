@@ -16,6 +16,7 @@
 
 #include "atlas/unwrap.h"
 #include "core/method_config.h"
+#include "core/stopwatch.h"
 #include "image/ops.h"
 #include "io/mesh_io.h"
 #include "paint/projection.h"
@@ -82,18 +83,17 @@ struct ViewTimes {
 
 void one_view(const Scene& s, const std::string& solver, benchmark::State& state, ViewTimes& sum) {
   using clock = std::chrono::steady_clock;
-  const auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
   static RasterFrame frame;
   Image atlas = s.atlas, meta = s.meta;
   auto t = clock::now();
   rasterize_into(s.mesh, s.camera, frame);
   const Image rgb_raw = render_from_frame(frame, atlas, &s.target, true);
   Image z_cache = render_from_frame(frame, meta, nullptr, false);
-  const double render_s = since(t);
+  const double render_s = seconds_since(t);
   t = clock::now();
   const TrimapInputs ti = trimap_inputs_from_render(frame, rgb_raw, z_cache);
   const Trimap trimap = calculate_trimap(ti, TrimapMode::generation, s.cfg.trimap);
-  const double trimap_s = since(t);
+  const double trimap_s = seconds_since(t);
   ProjectionConfig pc = s.cfg.projection;
   pc.solver = solver;
   ProjectBackInputs pb;
@@ -104,7 +104,7 @@ void one_view(const Scene& s, const std::string& solver, benchmark::State& state
   pb.z_normals = ti.z_normals;
   t = clock::now();
   const ProjectionResult r = project_back(pb, z_cache, atlas, meta, pc);
-  const double project_s = since(t);
+  const double project_s = seconds_since(t);
   sum.render += render_s;
   sum.trimap += trimap_s;
   sum.mask += project_s - r.seconds;

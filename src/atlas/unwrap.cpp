@@ -15,6 +15,7 @@
 #include "atlas/lscm.h"
 #include "atlas/pack.h"
 #include "core/error.h"
+#include "core/stopwatch.h"
 
 namespace texture {
 
@@ -275,7 +276,7 @@ UnwrapStats unwrap(Mesh& mesh, const UnwrapOptions& options) {
   }
 
   UnwrapStats stats = atlas::measure_atlas(mesh, options.resolution);
-  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats.seconds = seconds_since(start);
   return stats;
 }
 
@@ -286,7 +287,7 @@ UnwrapStats ensure_uvs(Mesh& mesh, const UnwrapOptions& options, bool reunwrap, 
   check_options(options);
   const auto start = std::chrono::steady_clock::now();
   UnwrapStats stats = atlas::measure_atlas(mesh, options.resolution);
-  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats.seconds = seconds_since(start);
   return stats;
 }
 

@@ -16,11 +16,18 @@ namespace fs = std::filesystem;
 namespace texture::cli {
 namespace {
 
-void print_outcome(const PaintOutcome& outcome, const fs::path& run_dir, bool quiet) {
+void print_outcome(const PaintOutcome& outcome, const DiffusionViewGenerator& generator, const fs::path& run_dir,
+                   bool quiet) {
   if (quiet) return;
   std::fprintf(stderr, "paint: %d view(s) in %.1f s (diffusion %.1f s, projection %.1f s, other %.1f s)\n",
                outcome.views_painted, outcome.seconds, outcome.seconds_by_stage.at("diffusion"),
                outcome.seconds_by_stage.at("projection"), outcome.seconds_by_stage.at("other"));
+  auto part = [parts = generator.seconds_by_part()](const char* name) {
+    const auto it = parts.find(name);
+    return it == parts.end() ? 0.0 : it->second;
+  };
+  std::fprintf(stderr, "paint: diffusion = UNet loop %.1f s + VAE %.1f s + text encoder %.1f s + tensors %.1f s\n",
+               part("unet_loop"), part("vae"), part("text_encoder"), part("sampling_other"));
   if (outcome.complete)
     std::printf("%s\n", (run_dir / "mesh.glb").string().c_str());
 }
@@ -32,7 +39,7 @@ void run(const PaintCliOptions& o) {
                                          o.unwrap ? UvPolicy::unwrap : UvPolicy::keep_or_unwrap);
   DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
   if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());
-  print_outcome(run_paint_job(mesh, run.config, paint_job(o, run), generator), run.dir, o.quiet);
+  print_outcome(run_paint_job(mesh, run.config, paint_job(o, run), generator), generator, run.dir, o.quiet);
 }
 
 void setup(CLI::App& app) {

@@ -16,6 +16,7 @@
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/method_config.h"
+#include "core/stopwatch.h"
 #include "image/image_io.h"
 #include "io/mesh_io.h"
 #include "paint/multiview_projection.h"
@@ -73,7 +74,7 @@ void run_project(const ProjectArgs& args) {
   normalize_mesh(mesh, cfg.geometry.normalize_scale, cfg.geometry.normalize_y_shift);
   const MultiviewProjection result = project_views(mesh, views, cfg);
   save_png(args.output, result.atlas);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds = seconds_since(t0);
 
   std::size_t painted = 0;
   for (auto p : result.painted) painted += p != 0;

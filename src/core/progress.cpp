@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <unistd.h>
 
+#include "core/stopwatch.h"
+
 namespace texture {
 
 std::string format_duration(double seconds) {
@@ -27,7 +29,7 @@ Progress::~Progress() {
 }
 
 double Progress::elapsed_seconds() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  return seconds_since(start_);
 }
 
 void Progress::update(long done, const std::string& detail) {

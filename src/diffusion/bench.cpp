@@ -16,6 +16,7 @@
 #include <torch/optim/adamw.h>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "diffusion/attention.h"
 #include "diffusion/autocast_kernels.h"
 #include "diffusion/clip_text.h"
@@ -28,10 +29,7 @@
 namespace texture::diffusion {
 namespace {
 
-using clock_type = std::chrono::steady_clock;
-double seconds_since(clock_type::time_point t0) {
-  return std::chrono::duration<double>(clock_type::now() - t0).count();
-}
+using clock_type = SteadyClock;
 
 double process_cpu_seconds() {
   struct rusage u {};

@@ -78,6 +78,9 @@ struct TextureSamplerTrace {
 struct TextureSamplerResult {
   at::Tensor latents, decoded, target_rgb;  // float32; target_rgb [1, 3, image_size, image_size]
   TextureSamplerTrace trace;
+  // Wall seconds in the VAE (the encodes and the decode) and in the guided loop (the UNet
+  // calls, blending and scheduler steps): the split that docs/PERFORMANCE.md reports.
+  double vae_seconds = 0, denoise_seconds = 0;
   // depth_latent, update_mask_latent, check_mask_latent, image_pm1, gt_latents,
   // masked_image_pm1, masked_latents, step_latents [K, 1, 4, l, l] (with keep_intermediates).
   std::map<std::string, at::Tensor> intermediates;

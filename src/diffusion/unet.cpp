@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include <ATen/ATen.h>
+#include <ATen/autocast_mode.h>
 #include <torch/nn/modules/container/modulelist.h>
 #include <torch/nn/modules/dropout.h>
 #include <torch/utils.h>
@@ -226,13 +227,26 @@ class TimestepEmbeddingImpl : public torch::nn::Module {
   Linear linear_1{nullptr}, linear_2{nullptr};
 };
 
+// No autograd (in-place ops would overwrite what the backward needs) and no autocast (whose
+// mixed dtypes an in-place op would silently round).
+static bool plain_inference_mode() {
+  return !at::GradMode::is_enabled() && !at::autocast::is_cpu_enabled() && !at::autocast::is_enabled();
+}
+
 // diffusers' GEGLU: proj to 2x inner, value * gelu(gate) (value first, exact erf GELU).
 class GEGLUImpl : public torch::nn::Module {
  public:
   GEGLUImpl(std::int64_t in, std::int64_t out, LayerAlloc a) { proj = register_module("proj", Linear(in, out * 2, true, a)); }
   torch::Tensor forward(const torch::Tensor& x) {
     auto hg = proj->forward(x).chunk(2, -1);
-    return hg[0] * at::gelu(hg[1]);
+    if (!plain_inference_mode()) return hg[0] * at::gelu(hg[1]);
+    // Inference: the gate half is a strided view, on which libtorch's bf16 gelu and mul take
+    // slow non-vectorised loops; one contiguous copy, then gelu_ and mul_ in place: 66 -> 6 ms
+    // for [2, 4096, 2560] bf16 on 2 threads (docs/PERFORMANCE.md). Autograd needs gelu's input,
+    // hence only without it.
+    at::Tensor gate = hg[1].contiguous();
+    at::gelu_(gate);
+    return gate.mul_(hg[0]);
   }
   Linear proj{nullptr};
 };
@@ -275,10 +289,15 @@ class BasicTransformerBlockImpl : public torch::nn::Module {
     ff = register_module("ff", FeedForward(dim, a));
   }
   torch::Tensor forward(torch::Tensor x, const torch::Tensor& context) {
-    x = attn1->forward(norm1->forward(x)) + x;
-    x = attn2->forward(norm2->forward(x), context) + x;
-    x = ff->forward(norm3->forward(x)) + x;
-    return x;
+    if (!plain_inference_mode()) {
+      x = attn1->forward(norm1->forward(x)) + x;
+      x = attn2->forward(norm2->forward(x), context) + x;
+      return ff->forward(norm3->forward(x)) + x;
+    }
+    // Inference: each branch returns a fresh tensor, so the residuals are added into it.
+    x = attn1->forward(norm1->forward(x)).add_(x);
+    x = attn2->forward(norm2->forward(x), context).add_(x);
+    return ff->forward(norm3->forward(x)).add_(x);
   }
   LayerNorm norm1{nullptr}, norm2{nullptr}, norm3{nullptr};
   Attention attn1{nullptr}, attn2{nullptr};
@@ -317,7 +336,7 @@ class Transformer2DImpl : public torch::nn::Module {
     if (linear_) h = proj_out_linear->forward(h);
     h = h.reshape({B, H, W, C}).permute({0, 3, 1, 2}).contiguous();
     if (!linear_) h = proj_out_conv->forward(h);
-    return h + x;
+    return plain_inference_mode() ? h.add_(x) : h + x;
   }
 
  private:

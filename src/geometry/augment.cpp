@@ -6,6 +6,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "geometry/laplacian.h"
 
 namespace texture {
@@ -83,7 +84,7 @@ SpectralBasis compute_spectral_basis(const Mesh& mesh, const TransferConfig& con
   // The low band keeps the configured size unless the mesh is too small to leave a high band.
   basis.low_band = std::min(config.spectral_low_band, kept - 1);
   basis.solve_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      seconds_since(start);
   return basis;
 }
 

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "image/ops.h"
 #include "paint/projection_adam.h"
 #include "paint/texel_taps.h"
@@ -339,7 +340,6 @@ ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& text
                                          const DirectSolverOptions& options) {
   validate_problem(p, texture, meta_texture);
   using clock = std::chrono::steady_clock;
-  const auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
   const auto t0 = clock::now();
   const RasterFrame& f = *p.frame;
   // "Seen" = some earlier view fitted the texel's z (meta channel 0 > 0); read before the
@@ -352,23 +352,23 @@ ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& text
   const StencilSystem rgb = build_system(
       f, texture.width, texture.height, 3, [&](std::size_t i) { return double(p.weights.data[i * p.weights.channels]); },
       [&](std::size_t i, int c) { return double(p.target.data[3 * i + c]); });
-  r.system_seconds += since(t);
+  r.system_seconds += seconds_since(t);
   t = clock::now();
   r.iterations_rgb = fit_channels(rgb, texture, 3, options, seen);
-  r.cg_seconds += since(t);
+  r.cg_seconds += seconds_since(t);
   t = clock::now();
   const StencilSystem meta = build_system(
       f, meta_texture.width, meta_texture.height, 1, [&](std::size_t i) { return f.mask[i] ? 1.0 : 0.0; },
       [&](std::size_t i, int) { return double(p.z_cache.data[i * p.z_cache.channels]); });
-  r.system_seconds += since(t);
+  r.system_seconds += seconds_since(t);
   t = clock::now();
   r.iterations_meta = fit_channels(meta, meta_texture, 1, options, seen);
-  r.cg_seconds += since(t);
+  r.cg_seconds += seconds_since(t);
   r.rgb_render = render_from_frame(f, texture, &p.background, true);
   r.meta_render = render_from_frame(f, meta_texture, nullptr, false);
   r.iterations = std::max(r.iterations_rgb, r.iterations_meta);
   r.loss = loss_from_renders(p, r.rgb_render, r.meta_render);  // the renders just made
-  r.seconds = since(t0);
+  r.seconds = seconds_since(t0);
   return r;
 }
 

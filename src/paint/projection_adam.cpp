@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 
 namespace texture {
 namespace {
@@ -129,7 +130,7 @@ ProjectionResult solve_projection_adam(const ProjectionProblem& p, Image& textur
   r.rgb_render = from_nchw(rgb_render);
   r.meta_render = from_nchw(meta_render);
   r.iterations = options.steps;
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = seconds_since(t0);
   r.loss = projection_loss(p, texture, meta_texture);
   return r;
 }

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "core/stopwatch.h"
 #include "diffusion/clip_text.h"
 #include "diffusion/concept.h"
 #include "diffusion/image_tensor.h"
@@ -82,7 +83,7 @@ struct DiffusionViewGenerator::Impl {
     const at::Tensor e = torch::cat({encode_text(config.guide.negative_prompt),
                                      encode_text(view_prompt(config.guide.prompt, direction,
                                                              concept ? &*concept : nullptr))});
-    seconds["text_encoder"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    seconds["text_encoder"] += seconds_since(t0);
     return embeddings.emplace(direction, e).first->second;
   }
 };
@@ -118,7 +119,7 @@ DiffusionViewGenerator::DiffusionViewGenerator(const MethodConfig& config, const
   if (m.inpaint_unet) m.inpaint_unet->eval();
   m.vae->eval();
   m.scheduler_config = SchedulerConfig::load(m.depth_folder.scheduler).with_class(scheduler_class(config.guide.scheduler));
-  m.seconds["load"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  m.seconds["load"] = seconds_since(t0);
   const std::int64_t factor = m.vae->downsample_factor();
   if (config.crop.image_size % factor != 0)
     fail("crop.image_size " + std::to_string(config.crop.image_size) + " is not a multiple of the VAE factor " +
@@ -148,9 +149,9 @@ std::map<std::string, double> DiffusionViewGenerator::seconds_by_part() const { 
 Image DiffusionViewGenerator::generate(const ViewDiffusionInput& input, const std::function<void(int, int)>& on_step) {
   Impl& m = *impl_;
   torch::NoGradGuard no_grad;
-  const auto t0 = std::chrono::steady_clock::now();
   TextureSamplerInputs in;
-  in.text_embeddings = m.embeddings_for(input.direction);
+  in.text_embeddings = m.embeddings_for(input.direction);  // timed as "text_encoder"
+  const auto t0 = std::chrono::steady_clock::now();
   in.image = image_to_tensor(input.rgb_crop);
   in.latent_size = m.config.crop.image_size / m.vae->downsample_factor();
   // The depth preparation of paint/depth_prep.h: the code the reference fixture checks.
@@ -170,7 +171,10 @@ Image DiffusionViewGenerator::generate(const ViewDiffusionInput& input, const st
   TextureSamplerModels models{m.depth_unet.get(), m.inpaint_unet ? m.inpaint_unet.get() : nullptr, m.vae.get()};
   auto scheduler = make_scheduler(m.scheduler_config);
   const TextureSamplerResult r = texture_img2img_step(models, *scheduler, in, options, on_step);
-  m.seconds["sampling"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double total = seconds_since(t0);
+  m.seconds["unet_loop"] += r.denoise_seconds;
+  m.seconds["vae"] += r.vae_seconds;
+  m.seconds["sampling_other"] += total - r.denoise_seconds - r.vae_seconds;
   return tensor_to_image(r.target_rgb);
 }
 

@@ -31,7 +31,9 @@ class DiffusionViewGenerator : public ViewGenerator {
 
   // One line per loaded model: path, parameters, size, dtype.
   std::string describe() const;
-  // Seconds spent in the UNets, the VAE and the text encoder so far.
+  // Wall seconds so far by part: "load", "text_encoder", "unet_loop" (the UNet calls with
+  // blending and scheduler steps), "vae" (encodes + decodes), "sampling_other" (crop
+  // tensors, depth preparation, noise draws).
   std::map<std::string, double> seconds_by_part() const;
 
  private:

@@ -8,6 +8,7 @@
 #include "core/file_util.h"
 #include "core/interrupt.h"
 #include "core/progress.h"
+#include "core/stopwatch.h"
 #include "image/image_io.h"
 #include "io/glb_export.h"
 #include "io/obj_export.h"
@@ -21,10 +22,6 @@ namespace fs = std::filesystem;
 
 namespace texture {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
 
 void write_outputs(const PreparedMesh& prepared, const MethodConfig& config, const Image& texture,
                    const PaintJob& job) {
@@ -45,6 +42,23 @@ void write_outputs(const PreparedMesh& prepared, const MethodConfig& config, con
     save_png((job.run_dir / "turntable.png").string(), horizontal_strip(frames));
   }
 }
+
+// Times the generator's calls, so that "diffusion" is the generator alone and the painter's
+// render, trimap and crops land in "other".
+class TimedGenerator : public ViewGenerator {
+ public:
+  explicit TimedGenerator(ViewGenerator& inner) : inner_(inner) {}
+  Image generate(const ViewDiffusionInput& input, const std::function<void(int, int)>& on_step) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    Image out = inner_.generate(input, on_step);
+    seconds += seconds_since(t0);
+    return out;
+  }
+  double seconds = 0;
+
+ private:
+  ViewGenerator& inner_;
+};
 
 }  // namespace
 
@@ -81,7 +95,8 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
                            ViewGenerator& generator) {
   const auto start = std::chrono::steady_clock::now();
   PaintOutcome outcome;
-  Painter painter(prepared.mesh, config, job.mode, generator, job.painter);
+  TimedGenerator timed(generator);
+  Painter painter(prepared.mesh, config, job.mode, timed, job.painter);
   const std::uint64_t fingerprint = mesh_fingerprint(prepared.mesh);
 
   PaintState state;
@@ -105,7 +120,7 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
   const int views = painter.view_count();
   const int steps = config.guide.num_inference_steps + 1;
   Progress progress("paint", static_cast<long>(views) * steps, job.quiet);
-  double diffusion_s = 0, projection_s = 0;
+  double projection_s = 0;
   while (state.next_view < views) {
     if (interrupt_requested()) break;
     if (job.stop_after_views >= 0 && state.next_view >= job.stop_after_views) break;
@@ -115,9 +130,7 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
                       "view " + std::to_string(v + 1) + "/" + std::to_string(views) + " step " + std::to_string(i) +
                           "/" + std::to_string(n));
     };
-    const auto t0 = std::chrono::steady_clock::now();
     ViewResult result = painter.paint_view(state, on_step);
-    diffusion_s += seconds_since(t0) - result.projection.seconds;
     projection_s += result.projection.seconds;
     if (job.save_view_images) save_view_images(job.run_dir, result, state.texture);
     save_checkpoint(job.run_dir, Checkpoint{state, config.guide.seed, fingerprint});
@@ -135,9 +148,9 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
                  job.run_dir.string().c_str());
   }
   outcome.seconds = seconds_since(start);
-  outcome.seconds_by_stage = {{"diffusion", diffusion_s},
+  outcome.seconds_by_stage = {{"diffusion", timed.seconds},
                               {"projection", projection_s},
-                              {"other", outcome.seconds - diffusion_s - projection_s}};
+                              {"other", outcome.seconds - timed.seconds - projection_s}};
   return outcome;
 }
 

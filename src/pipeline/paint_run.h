@@ -46,7 +46,8 @@ struct PaintOutcome {
   bool complete = false;
   int views_painted = 0;  // by this call
   double seconds = 0;
-  std::map<std::string, double> seconds_by_stage;  // diffusion, projection, other
+  // "diffusion" (the generator), "projection", "other" (render, trimap, crops, images, checkpoints, exports)
+  std::map<std::string, double> seconds_by_stage;
 };
 
 PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& config, const PaintJob& job,

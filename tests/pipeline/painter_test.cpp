@@ -2,7 +2,9 @@
 // they compare atlases and masks the code computes, never constants of our own.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 #include "core/error.h"
 #include "image/ops.h"
@@ -202,6 +204,48 @@ TEST(PaintRun, ResumeAfterAStopGivesTheSameAtlas) {
   // Starting over in a folder that holds a run is refused (no silent overwrite).
   job.resume = false;
   EXPECT_THROW(run_paint_job(prepared, s.config, job, *s.generator), Error);
+}
+
+// The stages of a run add up to its time, "diffusion" is the generator's, and the generator
+// splits its own time into UNet loop / VAE / text encoder / tensors.
+TEST(PaintRun, TimeSplitsIntoStagesAndGeneratorParts) {
+  Scene s = make_scene(2);
+  class SlowGenerator : public ViewGenerator {
+   public:
+    explicit SlowGenerator(ViewGenerator& inner) : inner_(inner) {}
+    Image generate(const ViewDiffusionInput& input, const std::function<void(int, int)>& on_step) override {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      return inner_.generate(input, on_step);
+    }
+
+   private:
+    ViewGenerator& inner_;
+  } slow(*s.generator);
+  PreparedMesh prepared;
+  prepared.mesh = s.mesh;
+  PaintJob job;
+  job.quiet = true;
+  job.turntable_frames = 0;
+  job.run_dir = test::temp_dir("paint-timing") / "run";
+  const PaintOutcome outcome = run_paint_job(prepared, s.config, job, slow);
+  ASSERT_TRUE(outcome.complete);
+  const double diffusion = outcome.seconds_by_stage.at("diffusion");
+  const double projection = outcome.seconds_by_stage.at("projection");
+  const double other = outcome.seconds_by_stage.at("other");
+  EXPECT_GE(diffusion, 0.4);  // both views' waits
+  EXPECT_GT(projection, 0.0);
+  EXPECT_GT(other, 0.0);
+  EXPECT_NEAR(diffusion + projection + other, outcome.seconds, 1e-9);
+
+  const auto parts = s.generator->seconds_by_part();
+  for (const char* name : {"load", "text_encoder", "unet_loop", "vae", "sampling_other"})
+    ASSERT_TRUE(parts.count(name)) << name;
+  EXPECT_GT(parts.at("unet_loop"), 0.0);
+  EXPECT_GT(parts.at("vae"), 0.0);
+  EXPECT_GE(parts.at("sampling_other"), 0.0);
+  // Measured inside the generator's calls, so they fit in "diffusion" less the waits.
+  const double inside = parts.at("text_encoder") + parts.at("unet_loop") + parts.at("vae") + parts.at("sampling_other");
+  EXPECT_LE(inside, diffusion - 0.4 + 1e-6);
 }
 
 }  // namespace

@@ -1,10 +1,12 @@
 // UV unwrap speed and quality on Debian's libcgal-demo meshes (issue 4). One benchmark per
 // mesh; counters report the atlas metrics (as uvcheck.py defines them) next to the time.
 //   build-*/atlas_bench [--benchmark_filter=armadillo]
-// The meshes come from $TEXTURE_CGAL_MESHES, else they are extracted from the libcgal-demo
-// tarball into /tmp/texture-cgal once. With $TEXTURE_ATLAS_BENCH_OUT set, each unwrapped mesh
+// The meshes come from bench_main.h's cgal_mesh_path ($TEXTURE_CGAL_MESHES, else the
+// libcgal-demo tarball extracted once). With $TEXTURE_ATLAS_BENCH_OUT set, each unwrapped mesh
 // is also written there as NAME.obj, for /work/shared/tools/uvcheck.py (docs/ATLAS.md).
 #include <benchmark/benchmark.h>
+
+#include "bench_main.h"
 
 #include <cstdlib>
 #include <filesystem>
@@ -18,20 +20,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path meshes_dir() {
-  if (const char* env = std::getenv("TEXTURE_CGAL_MESHES")) return env;
-  const fs::path dir = "/tmp/texture-cgal/data/meshes";
-  if (!fs::exists(dir / "cow.off")) {
-    fs::create_directories("/tmp/texture-cgal");
-    const int rc = std::system(
-        "tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C /tmp/texture-cgal data/meshes 2>/dev/null");
-    (void)rc;
-  }
-  return dir;
-}
-
 void BM_Unwrap(benchmark::State& state, const std::string& name) {
-  const fs::path path = meshes_dir() / (name + ".off");
+  const fs::path path = texture::bench::cgal_mesh_path(name);
   if (!fs::exists(path)) {
     state.SkipWithError(("missing " + path.string()).c_str());
     return;
@@ -71,4 +61,4 @@ const bool registered = [] {
 
 }  // namespace
 
-BENCHMARK_MAIN();
+TEXTURE_BENCHMARK_MAIN()

@@ -14,8 +14,10 @@
 
 namespace texture::bench {
 
-// DIR/data/meshes/NAME.off from Debian's libcgal-demo, extracted once into the temp folder.
+// NAME.off from $TEXTURE_CGAL_MESHES if set, else from Debian's libcgal-demo data, extracted
+// once into the temp folder. The path may not exist (no libcgal-demo): callers check.
 inline std::string cgal_mesh_path(const std::string& name) {
+  if (const char* env = std::getenv("TEXTURE_CGAL_MESHES")) return (std::filesystem::path(env) / (name + ".off")).string();
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "texture-bench-cgal";
   const std::filesystem::path mesh = dir / "data" / "meshes" / (name + ".off");
   if (!std::filesystem::exists(mesh)) {

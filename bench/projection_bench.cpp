@@ -7,7 +7,6 @@
 
 #include "bench_main.h"
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -82,15 +81,14 @@ struct ViewTimes {
 };
 
 void one_view(const Scene& s, const std::string& solver, benchmark::State& state, ViewTimes& sum) {
-  using clock = std::chrono::steady_clock;
   static RasterFrame frame;
   Image atlas = s.atlas, meta = s.meta;
-  auto t = clock::now();
+  auto t = SteadyClock::now();
   rasterize_into(s.mesh, s.camera, frame);
   const Image rgb_raw = render_from_frame(frame, atlas, &s.target, true);
   Image z_cache = render_from_frame(frame, meta, nullptr, false);
   const double render_s = seconds_since(t);
-  t = clock::now();
+  t = SteadyClock::now();
   const TrimapInputs ti = trimap_inputs_from_render(frame, rgb_raw, z_cache);
   const Trimap trimap = calculate_trimap(ti, TrimapMode::generation, s.cfg.trimap);
   const double trimap_s = seconds_since(t);
@@ -102,7 +100,7 @@ void one_view(const Scene& s, const std::string& solver, benchmark::State& state
   pb.target = s.target;
   pb.update_mask = trimap.update;
   pb.z_normals = ti.z_normals;
-  t = clock::now();
+  t = SteadyClock::now();
   const ProjectionResult r = project_back(pb, z_cache, atlas, meta, pc);
   const double project_s = seconds_since(t);
   sum.render += render_s;

@@ -26,21 +26,14 @@ namespace {
 namespace fs = std::filesystem;
 using namespace texture;
 
-// bunny00 from Debian's libcgal-demo data (extracted once next to the binary's temp dir),
-// normalised as the painting loop does. It has no UVs: a spherical projection gives it some
+// bunny00 from Debian's libcgal-demo data (bench_main.h), normalised as the painting loop does. It has no UVs: a spherical projection gives it some
 // (the render cost does not depend on what the UVs are).
 const Mesh& bunny() {
   static const Mesh mesh = [] {
-    const fs::path dir = fs::temp_directory_path() / "texture-bench-cgal";
-    const fs::path off = dir / "data" / "meshes" / "bunny00.off";
+    const fs::path off = bench::cgal_mesh_path("bunny00");
     if (!fs::exists(off)) {
-      fs::create_directories(dir);
-      const std::string cmd = "tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C '" + dir.string() +
-                              "' data/meshes/bunny00.off 2>/dev/null";
-      if (std::system(cmd.c_str()) != 0 || !fs::exists(off)) {
-        std::fprintf(stderr, "render_bench: needs libcgal-demo (/usr/share/doc/libcgal-dev/data.tar.gz)\n");
-        std::exit(1);
-      }
+      std::fprintf(stderr, "render_bench: needs libcgal-demo (/usr/share/doc/libcgal-dev/data.tar.gz)\n");
+      std::exit(1);
     }
     const MethodConfig config;
     Mesh m = load_mesh(off.string());

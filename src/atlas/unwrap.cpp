@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <exception>
 #include <cmath>
 #include <numeric>
@@ -181,7 +180,7 @@ void check_options(const UnwrapOptions& o) {
 }  // namespace
 
 UnwrapStats unwrap(Mesh& mesh, const UnwrapOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyClock::now();
   check_options(options);
   if (mesh.faces.empty()) fail("unwrap: mesh has no faces");
   const Surface surface = atlas::build_surface(mesh);
@@ -285,7 +284,7 @@ UnwrapStats ensure_uvs(Mesh& mesh, const UnwrapOptions& options, bool reunwrap, 
   if (kept) *kept = keep;
   if (!keep) return unwrap(mesh, options);
   check_options(options);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyClock::now();
   UnwrapStats stats = atlas::measure_atlas(mesh, options.resolution);
   stats.seconds = seconds_since(start);
   return stats;

@@ -93,6 +93,7 @@ void write_index(const fs::path& dir, const DatasetArgs& args, const ConceptData
 }
 
 void run_dataset(const DatasetArgs& args) {
+  install_interrupt_handler();  // Ctrl-C: stop after the current sample, keep what was written
   const MethodConfig config = args.config.empty() ? MethodConfig() : load_method_config(args.config);
   MeshLoadOptions load;
   load.up = args.up;

@@ -4,7 +4,6 @@
 // project_back (paint/multiview_projection.h). A mesh without UVs is unwrapped first.
 #include <CLI/CLI.hpp>
 
-#include <chrono>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -58,7 +57,7 @@ void run_project(const ProjectArgs& args) {
     views.push_back(std::move(v));
   }
 
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = SteadyClock::now();
   MeshLoadOptions options;
   options.up = args.up;
   options.load_textures = false;

@@ -1,6 +1,7 @@
 #include "diffusion/autocast_kernels.h"
 
 #include <ATen/ATen.h>
+#include <ATen/autocast_mode.h>
 #include <c10/core/impl/LocalDispatchKeySet.h>
 #include <torch/library.h>
 
@@ -38,5 +39,28 @@ TORCH_LIBRARY_IMPL(aten, AutocastCPU, m) {
 }  // namespace
 
 void ensure_autocast_kernels() {}
+
+AutocastScope::AutocastScope(const c10::Device& device, c10::ScalarType compute)
+    : cpu_(at::autocast::is_cpu_enabled()),
+      gpu_(at::autocast::is_enabled()),
+      cpu_dtype_(at::autocast::get_autocast_cpu_dtype()),
+      gpu_dtype_(at::autocast::get_autocast_gpu_dtype()) {
+  if (compute == at::kFloat) return;
+  if (device.is_cpu()) {
+    at::autocast::set_autocast_cpu_dtype(compute);
+    at::autocast::set_cpu_enabled(true);
+  } else {
+    at::autocast::set_autocast_gpu_dtype(compute);
+    at::autocast::set_enabled(true);
+  }
+}
+
+AutocastScope::~AutocastScope() {
+  at::autocast::set_cpu_enabled(cpu_);
+  at::autocast::set_enabled(gpu_);
+  at::autocast::set_autocast_cpu_dtype(cpu_dtype_);
+  at::autocast::set_autocast_gpu_dtype(gpu_dtype_);
+  at::autocast::clear_cache();
+}
 
 }  // namespace texture::diffusion

@@ -149,19 +149,11 @@ BenchReport run_bench(const BenchOptions& o) {
     r.rows.push_back(time_calls(label, o, [&] {
       optimizer.zero_grad();
       {
-        if (autocast) {
-          if (device.is_cpu()) {
-            at::autocast::set_autocast_cpu_dtype(dtype);
-            at::autocast::set_cpu_enabled(true);
-          } else {
-            at::autocast::set_autocast_gpu_dtype(dtype);
-            at::autocast::set_enabled(true);
-          }
+        at::Tensor loss;
+        {
+          AutocastScope scope(device, dtype);  // the trainer's autocast, for the forward only
+          loss = at::mse_loss(unet->forward(sample, t, ehs).to(at::kFloat), target);
         }
-        auto loss = at::mse_loss(unet->forward(sample, t, ehs).to(at::kFloat), target);
-        at::autocast::set_cpu_enabled(false);
-        at::autocast::set_enabled(false);
-        at::autocast::clear_cache();
         loss.backward();
       }
       if (o.optimizer) {

@@ -16,9 +16,10 @@ ResnetBlock2DImpl::ResnetBlock2DImpl(const ResnetOptions& o) : output_scale_fact
 }
 
 torch::Tensor ResnetBlock2DImpl::forward(const torch::Tensor& x, const torch::Tensor& temb) {
-  // Without autograd the sums go in place into tensors this block just made (no new
-  // allocation, no page faults of a fresh buffer); with it, the out-of-place ops it can record.
-  const bool in_place = !at::GradMode::is_enabled();
+  // In plain inference (layers.h) the sums go in place into tensors this block just made (no
+  // new allocation, no page faults of a fresh buffer); otherwise the out-of-place ops autograd
+  // can record.
+  const bool in_place = plain_inference_mode();
   auto h = conv1_->forward(norm1_->forward_silu(x));
   if (time_emb_proj_ && temb.defined()) {
     auto t = time_emb_proj_->forward(at::silu(temb)).unsqueeze(-1).unsqueeze(-1);

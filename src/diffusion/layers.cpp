@@ -21,14 +21,17 @@ Conv2dImpl::Conv2dImpl(std::int64_t in, std::int64_t out, std::int64_t kernel, s
   if (with_bias) bias = register_parameter("bias", at::empty({out}, options(alloc)));
 }
 
+bool plain_inference_mode() {
+  return !at::GradMode::is_enabled() && !at::autocast::is_cpu_enabled() && !at::autocast::is_enabled();
+}
+
 namespace {
 
 // The fast inference paths below are plain ATen ops too, but they write into preallocated
 // outputs (mm_out, add_), which autograd cannot record, and they assume one dtype throughout,
 // which CPU autocast does not guarantee. Training and autocast take the stock ops.
 bool plain_inference_linear(const torch::Tensor& x, const torch::Tensor& weight) {
-  return !at::GradMode::is_enabled() && !at::autocast::is_cpu_enabled() && !at::autocast::is_enabled() &&
-         x.device().is_cpu() && x.scalar_type() == weight.scalar_type();
+  return plain_inference_mode() && x.device().is_cpu() && x.scalar_type() == weight.scalar_type();
 }
 bool plain_inference(const torch::Tensor& x, const torch::Tensor& weight) {
   return plain_inference_linear(x, weight) && x.dim() == 4;
@@ -117,21 +120,24 @@ bool low_precision_inference(const torch::Tensor& x, const torch::Tensor& weight
   return plain_inference_linear(x, weight) && (x.scalar_type() == at::kBFloat16 || x.scalar_type() == at::kHalf);
 }
 
+// group_norm of x in float32 (the caller rounds back to x's dtype).
+torch::Tensor group_norm_float32(const GroupNormImpl& n, const torch::Tensor& x) {
+  return at::group_norm(x.to(at::kFloat), n.groups, n.weight.to(at::kFloat), n.bias.to(at::kFloat), n.eps, true);
+}
+
 }  // namespace
 
 torch::Tensor GroupNormImpl::forward(const torch::Tensor& x) {
-  if (low_precision_inference(x, weight))
-    return at::group_norm(x.to(at::kFloat), groups, weight.to(at::kFloat), bias.to(at::kFloat), eps, true)
-        .to(x.scalar_type());
+  if (low_precision_inference(x, weight)) return group_norm_float32(*this, x).to(x.scalar_type());
   return at::group_norm(x, groups, weight, bias, eps, /*cudnn_enabled=*/true);
 }
 
 torch::Tensor GroupNormImpl::forward_silu(const torch::Tensor& x) {
   if (low_precision_inference(x, weight)) {
-    auto y = at::group_norm(x.to(at::kFloat), groups, weight.to(at::kFloat), bias.to(at::kFloat), eps, true);
+    auto y = group_norm_float32(*this, x);
     return at::silu_(y).to(x.scalar_type());
   }
-  if (!at::GradMode::is_enabled() && !at::autocast::is_cpu_enabled()) {
+  if (plain_inference_mode()) {
     auto y = at::group_norm(x, groups, weight, bias, eps, true);
     return at::silu_(y);  // a fresh tensor: in place saves an allocation
   }

@@ -38,6 +38,11 @@ class LinearImpl : public torch::nn::Module {
 };
 TORCH_MODULE(Linear);
 
+// No autograd and no autocast: the state in which the layers here and the blocks built from
+// them take their in-place / preallocated-output inference paths. In-place ops would overwrite
+// what a backward pass needs, and autocast's mixed dtypes would be silently rounded by them.
+bool plain_inference_mode();
+
 class GroupNormImpl : public torch::nn::Module {
  public:
   GroupNormImpl(std::int64_t groups, std::int64_t channels, double eps, LayerAlloc alloc);

@@ -4,8 +4,6 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/utils.h>
 
-#include <chrono>
-
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "diffusion/depth2img.h"
@@ -91,7 +89,7 @@ TextureSamplerResult texture_img2img_step(const TextureSamplerModels& m, Schedul
   // The crop at the VAE size, encoded with the given posterior draw: the blend target.
   const at::Tensor image_s = at::upsample_bilinear2d(in.image.to(at::kFloat), {S, S}, /*align_corners=*/false);
   std::map<std::string, at::Tensor> enc;
-  auto vae_start = std::chrono::steady_clock::now();
+  auto vae_start = SteadyClock::now();
   const at::Tensor gt_latents = encode_image_latents(*m.vae, image_s, in.posterior_noise, &enc);
   at::Tensor masked_latents;
   if (o.use_inpaint) {
@@ -144,14 +142,14 @@ TextureSamplerResult texture_img2img_step(const TextureSamplerModels& m, Schedul
     if (keep_intermediates) step_latents.push_back(lat);
     if (on_step) on_step(static_cast<int>(i), static_cast<int>(n));
   };
-  const auto loop_start = std::chrono::steady_clock::now();
+  const auto loop_start = SteadyClock::now();
   out.latents = run_guided_loop(scheduler, ts, in.latents_init.to(at::kFloat), in.text_embeddings.to(at::kFloat),
                                 o.guidance_scale, hooks);
 
   out.denoise_seconds = seconds_since(loop_start);
 
   // decode_latents: the reference multiplies by 1 / 0.18215 (not a division).
-  vae_start = std::chrono::steady_clock::now();
+  vae_start = SteadyClock::now();
   const auto& p = m.vae->parameters();
   const auto dtype = p.empty() ? at::kFloat : p.front().scalar_type();
   const auto device = p.empty() ? at::Device(at::kCPU) : p.front().device();

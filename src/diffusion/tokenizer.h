@@ -52,7 +52,6 @@ class ClipTokenizer {
   // token again returns its id; a token the BPE vocabulary already has, or one that is empty
   // or contains whitespace, is an Error.
   std::int64_t add_token(const std::string& token);
-  const std::vector<std::pair<std::string, std::int64_t>>& added_tokens() const { return added_; }
 
  private:
   ClipTokenizer() = default;

@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include <ATen/ATen.h>
-#include <ATen/autocast_mode.h>
 #include <torch/nn/modules/container/modulelist.h>
 #include <torch/nn/modules/dropout.h>
 #include <torch/utils.h>
@@ -226,12 +225,6 @@ class TimestepEmbeddingImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x) { return linear_2->forward(at::silu(linear_1->forward(x))); }
   Linear linear_1{nullptr}, linear_2{nullptr};
 };
-
-// No autograd (in-place ops would overwrite what the backward needs) and no autocast (whose
-// mixed dtypes an in-place op would silently round).
-static bool plain_inference_mode() {
-  return !at::GradMode::is_enabled() && !at::autocast::is_cpu_enabled() && !at::autocast::is_enabled();
-}
 
 // diffusers' GEGLU: proj to 2x inner, value * gelu(gate) (value first, exact erf GELU).
 class GEGLUImpl : public torch::nn::Module {

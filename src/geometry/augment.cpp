@@ -1,7 +1,6 @@
 #include "geometry/augment.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <string>
 
@@ -59,7 +58,7 @@ int AugmentRng::sign() { return (engine_() >> 63) ? 1 : -1; }
 
 SpectralBasis compute_spectral_basis(const Mesh& mesh, const TransferConfig& config) {
   check_config(config);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyClock::now();
   const CotanLaplacian laplacian = build_cotan_laplacian(mesh);
   const LaplaceSpectrum spectrum = smallest_eigenpairs(laplacian, config.spectral_eigenpairs);
   const int kept = static_cast<int>(spectrum.eigenvalues.size()) - 1;  // drop the constant one

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -339,8 +338,7 @@ ProjectionLoss projection_loss(const ProjectionProblem& p, const Image& texture,
 ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& texture, Image& meta_texture,
                                          const DirectSolverOptions& options) {
   validate_problem(p, texture, meta_texture);
-  using clock = std::chrono::steady_clock;
-  const auto t0 = clock::now();
+  const auto t0 = SteadyClock::now();
   const RasterFrame& f = *p.frame;
   // "Seen" = some earlier view fitted the texel's z (meta channel 0 > 0); read before the
   // meta fit below changes it.
@@ -348,20 +346,20 @@ ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& text
     return meta_texture.data[static_cast<std::size_t>(texel) * meta_texture.channels] > 0.f;
   };
   ProjectionResult r;
-  auto t = clock::now();
+  auto t = SteadyClock::now();
   const StencilSystem rgb = build_system(
       f, texture.width, texture.height, 3, [&](std::size_t i) { return double(p.weights.data[i * p.weights.channels]); },
       [&](std::size_t i, int c) { return double(p.target.data[3 * i + c]); });
   r.system_seconds += seconds_since(t);
-  t = clock::now();
+  t = SteadyClock::now();
   r.iterations_rgb = fit_channels(rgb, texture, 3, options, seen);
   r.cg_seconds += seconds_since(t);
-  t = clock::now();
+  t = SteadyClock::now();
   const StencilSystem meta = build_system(
       f, meta_texture.width, meta_texture.height, 1, [&](std::size_t i) { return f.mask[i] ? 1.0 : 0.0; },
       [&](std::size_t i, int) { return double(p.z_cache.data[i * p.z_cache.channels]); });
   r.system_seconds += seconds_since(t);
-  t = clock::now();
+  t = SteadyClock::now();
   r.iterations_meta = fit_channels(meta, meta_texture, 1, options, seen);
   r.cg_seconds += seconds_since(t);
   r.rgb_render = render_from_frame(f, texture, &p.background, true);

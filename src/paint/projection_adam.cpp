@@ -3,7 +3,6 @@
 #include <torch/torch.h>
 
 #include <charconv>
-#include <chrono>
 #include <cmath>
 #include <string>
 
@@ -69,7 +68,7 @@ ProjectionResult solve_projection_adam(const ProjectionProblem& p, Image& textur
                                        const AdamOptions& options, std::map<int, AdamSnapshot>* snapshots) {
   validate_problem(p, texture, meta_texture);
   if (options.steps < 1) fail("projection: adam_steps must be >= 1");
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = SteadyClock::now();
   torch::AutoGradMode grad_mode(true);
   const RasterFrame& f = *p.frame;
   const int H = f.height, W = f.width;

@@ -2,7 +2,6 @@
 
 #include <torch/torch.h>
 
-#include <chrono>
 #include <filesystem>
 #include <optional>
 #include <sstream>
@@ -11,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "core/seed_mix.h"
 #include "core/stopwatch.h"
 #include "diffusion/clip_text.h"
 #include "diffusion/concept.h"
@@ -57,6 +57,7 @@ struct DiffusionViewGenerator::Impl {
   c10::Device device{c10::kCPU};
   c10::ScalarType dtype = c10::kFloat;
   ModelFolder depth_folder;
+  std::string depth_unet_dir;  // the concept's fine-tuned UNet, or the depth model's
   std::string inpaint_unet_dir;
   TokenizerMode tokenizer_mode = TokenizerMode::HfSd2;
   std::unique_ptr<ClipTokenizer> tokenizer;
@@ -77,7 +78,7 @@ struct DiffusionViewGenerator::Impl {
   const at::Tensor& embeddings_for(const std::string& direction) {
     auto it = embeddings.find(direction);
     if (it != embeddings.end()) return it->second;
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = SteadyClock::now();
     torch::NoGradGuard no_grad;
     // Classifier-free guidance batch: [uncond (negative prompt), cond].
     const at::Tensor e = torch::cat({encode_text(config.guide.negative_prompt),
@@ -95,7 +96,7 @@ DiffusionViewGenerator::DiffusionViewGenerator(const MethodConfig& config, const
   init_torch_runtime();
   m.device = choose_device("auto");
   m.dtype = parse_dtype(config.guide.dtype, m.device);
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = SteadyClock::now();
   m.depth_folder = ModelFolder::open(paths.depth_model, "", 5);
   const PaintMode mode = parse_paint_mode(config.guide.mode);
   const bool needs_inpaint = mode.inpainting && config.guide.use_inpainting && config.camera.views.size() > 1;
@@ -111,7 +112,8 @@ DiffusionViewGenerator::DiffusionViewGenerator(const MethodConfig& config, const
     m.concept = load_concept(paths.concept_dir);
     apply_concept_tokens(*m.concept, *m.tokenizer, *m.text_encoder);
   }
-  m.depth_unet = load_unet(m.concept ? m.concept->unet_dir() : m.depth_folder.unet, m.dtype, m.device, 5);
+  m.depth_unet_dir = m.concept ? m.concept->unet_dir() : m.depth_folder.unet;
+  m.depth_unet = load_unet(m.depth_unet_dir, m.dtype, m.device, 5);
   if (!m.inpaint_unet_dir.empty()) m.inpaint_unet = load_unet(m.inpaint_unet_dir, m.dtype, m.device, 9);
   m.vae = load_vae(m.depth_folder.vae, m.dtype, m.device);
   m.text_encoder->eval();
@@ -134,7 +136,7 @@ std::string DiffusionViewGenerator::describe() const {
   const std::string dt = dtype_label(m.dtype);
   s << "models (" << dt << ", " << m.device.str() << "):\n";
   if (m.concept) s << "  concept        " << m.concept->dir << ": " << m.concept->manifest.tokens.size() << " tokens\n";
-  s << "  depth UNet     " << (m.concept ? m.concept->unet_dir() : m.depth_folder.unet) << ": " << describe_model_size(model_size(*m.depth_unet)) << "\n";
+  s << "  depth UNet     " << m.depth_unet_dir << ": " << describe_model_size(model_size(*m.depth_unet)) << "\n";
   if (m.inpaint_unet)
     s << "  inpaint UNet   " << m.inpaint_unet_dir << ": " << describe_model_size(model_size(*m.inpaint_unet)) << "\n";
   s << "  VAE            " << m.depth_folder.vae << ": " << describe_model_size(model_size(*m.vae)) << "\n";
@@ -151,7 +153,7 @@ Image DiffusionViewGenerator::generate(const ViewDiffusionInput& input, const st
   torch::NoGradGuard no_grad;
   TextureSamplerInputs in;
   in.text_embeddings = m.embeddings_for(input.direction);  // timed as "text_encoder"
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = SteadyClock::now();
   in.image = image_to_tensor(input.rgb_crop);
   in.latent_size = m.config.crop.image_size / m.vae->downsample_factor();
   // The depth preparation of paint/depth_prep.h: the code the reference fixture checks.
@@ -164,7 +166,7 @@ Image DiffusionViewGenerator::generate(const ViewDiffusionInput& input, const st
   // view only, so a resumed run draws exactly what an uninterrupted one would.
   const auto seed = static_cast<std::uint64_t>(m.config.guide.seed);
   in.draw_missing_noise(m.vae->config().latent_channels, seed,
-                        seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(input.view_index) + 1);
+                        seed * kGoldenGamma + static_cast<std::uint64_t>(input.view_index) + 1);
   TextureSamplerOptions options = TextureSamplerOptions::from_config(m.config.guide, input.view_index > 0);
   options.use_inpaint = input.use_inpainting;
   options.blend = input.blend_keep;

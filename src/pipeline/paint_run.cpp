@@ -1,6 +1,5 @@
 #include "pipeline/paint_run.h"
 
-#include <chrono>
 #include <cstdio>
 
 #include "atlas/unwrap.h"
@@ -49,7 +48,7 @@ class TimedGenerator : public ViewGenerator {
  public:
   explicit TimedGenerator(ViewGenerator& inner) : inner_(inner) {}
   Image generate(const ViewDiffusionInput& input, const std::function<void(int, int)>& on_step) override {
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = SteadyClock::now();
     Image out = inner_.generate(input, on_step);
     seconds += seconds_since(t0);
     return out;
@@ -93,7 +92,7 @@ std::vector<Image> render_turntable(const Mesh& mesh, const Image& texture, cons
 
 PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& config, const PaintJob& job,
                            ViewGenerator& generator) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyClock::now();
   PaintOutcome outcome;
   TimedGenerator timed(generator);
   Painter painter(prepared.mesh, config, job.mode, timed, job.painter);

@@ -40,38 +40,6 @@ namespace {
 
 using namespace texture::diffusion;
 
-// Autocast for the forward passes of one step: bf16 on the CPU, fp16 on CUDA; off for fp32.
-// Restores the previous state and drops autocast's weight-cast cache (the weights change
-// every step).
-class AutocastScope {
- public:
-  AutocastScope(const c10::Device& device, c10::ScalarType compute)
-      : cpu_(at::autocast::is_cpu_enabled()),
-        gpu_(at::autocast::is_enabled()),
-        cpu_dtype_(at::autocast::get_autocast_cpu_dtype()),
-        gpu_dtype_(at::autocast::get_autocast_gpu_dtype()) {
-    if (compute == at::kFloat) return;
-    if (device.is_cpu()) {
-      at::autocast::set_autocast_cpu_dtype(compute);
-      at::autocast::set_cpu_enabled(true);
-    } else {
-      at::autocast::set_autocast_gpu_dtype(compute);
-      at::autocast::set_enabled(true);
-    }
-  }
-  ~AutocastScope() {
-    at::autocast::set_cpu_enabled(cpu_);
-    at::autocast::set_enabled(gpu_);
-    at::autocast::set_autocast_cpu_dtype(cpu_dtype_);
-    at::autocast::set_autocast_gpu_dtype(gpu_dtype_);
-    at::autocast::clear_cache();
-  }
-
- private:
-  bool cpu_, gpu_;
-  at::ScalarType cpu_dtype_, gpu_dtype_;
-};
-
 std::string canonical_model(const std::string& spec) {
   std::error_code ec;
   const auto p = fs::weakly_canonical(resolve_model_location(spec), ec);
@@ -192,8 +160,7 @@ struct ConceptTrainer::Impl {
       if (!finite) {  // dynamic loss scaling, as torch.cuda.amp.GradScaler: halve and skip
         loss_scale /= 2;
         good_steps = 0;
-        optimizer->zero_grad();
-        return false;
+        return false;  // the next step's zero_grad drops these gradients
       }
       if (++good_steps == 2000) loss_scale *= 2, good_steps = 0;
     }
@@ -354,8 +321,7 @@ float ConceptTrainer::step(const TrainExample& example, std::int64_t step) {
   const float value = loss.item<float>();
   if (!std::isfinite(value)) fail("training: the loss is not finite at step " + std::to_string(step));
   (m.compute == at::kHalf ? loss * m.loss_scale : loss).backward();
-  m.apply_gradients();
-  m.optimizer->zero_grad();
+  m.apply_gradients();  // the next step's zero_grad clears what it leaves
   m.steps_done = step + 1;
   m.history.push_back(value);
   return value;
@@ -417,7 +383,6 @@ std::vector<std::string> ConceptTrainer::tokens() const {
 }
 std::int64_t ConceptTrainer::first_new_token_id() const { return impl_->base_rows; }
 std::string ConceptTrainer::prompt(const std::string& direction) const { return impl_->prompt(direction); }
-ClipTokenizer& ConceptTrainer::tokenizer() { return *impl_->tokenizer; }
 CLIPTextModelImpl& ConceptTrainer::text_encoder() { return *impl_->text; }
 UNet2DConditionModelImpl& ConceptTrainer::unet() { return *impl_->unet; }
 at::Tensor ConceptTrainer::encode_prompt(const std::string& text) {

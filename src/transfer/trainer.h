@@ -96,7 +96,6 @@ class ConceptTrainer {
   std::vector<std::string> tokens() const;        // the learnt token strings, manifest order
   std::int64_t first_new_token_id() const;        // id of tokens()[0]
   std::string prompt(const std::string& direction) const;  // "a <front> photo of a <S_texture>"
-  diffusion::ClipTokenizer& tokenizer();
   diffusion::CLIPTextModelImpl& text_encoder();
   diffusion::UNet2DConditionModelImpl& unet();
   // Text-encoder hidden states of `text` (no grad): what painting conditions the UNet on.

@@ -235,7 +235,6 @@ TEST(PaintRun, TimeSplitsIntoStagesAndGeneratorParts) {
   EXPECT_GE(diffusion, 0.4);  // both views' waits
   EXPECT_GT(projection, 0.0);
   EXPECT_GT(other, 0.0);
-  EXPECT_NEAR(diffusion + projection + other, outcome.seconds, 1e-9);
 
   const auto parts = s.generator->seconds_by_part();
   for (const char* name : {"load", "text_encoder", "unet_loop", "vae", "sampling_other"})

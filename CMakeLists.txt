@@ -79,6 +79,10 @@ texture_module(paint TORCH DEPS texture_render texture_atlas texture_io)
 # ICU: Unicode categories, case mapping and NFC for the CLIP tokenizer's text cleaning.
 find_package(ICU REQUIRED COMPONENTS uc)
 texture_module(diffusion TORCH DEPS texture_core texture_image texture_io ICU::uc)
+# A CUDA build of libtorch (a download, PyTorch's wheel): GPU memory statistics (runtime.h).
+if(TARGET c10_cuda OR TARGET torch_cuda)
+  target_compile_definitions(texture_diffusion PRIVATE TEXTURE_WITH_CUDA=1)
+endif()
 # pipeline: the painting / editing loop that joins paint and diffusion.
 texture_module(pipeline TORCH DEPS texture_paint texture_diffusion)
 texture_module(transfer TORCH DEPS texture_pipeline)

@@ -8,6 +8,7 @@
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/interrupt.h"
+#include "diffusion/runtime.h"
 #include "pipeline/diffusion_generator.h"
 #include "pipeline/paint_run.h"
 
@@ -28,6 +29,7 @@ void print_outcome(const PaintOutcome& outcome, const DiffusionViewGenerator& ge
   };
   std::fprintf(stderr, "paint: diffusion = UNet loop %.1f s + VAE %.1f s + text encoder %.1f s + tensors %.1f s\n",
                part("unet_loop"), part("vae"), part("text_encoder"), part("sampling_other"));
+  if (const auto gpu = diffusion::cuda_peak_allocated_gb()) std::fprintf(stderr, "paint: peak GPU memory %.2f GB\n", *gpu);
   if (outcome.complete)
     std::printf("%s\n", (run_dir / "mesh.glb").string().c_str());
 }

@@ -13,6 +13,7 @@
 #include <torch/utils.h>
 
 #include "core/error.h"
+#include "diffusion/torch_compat.h"
 
 namespace texture::diffusion {
 namespace {
@@ -20,6 +21,7 @@ namespace {
 std::atomic<std::int64_t> g_query_block{0};
 std::atomic<std::int64_t> g_key_block{0};
 std::atomic<bool> g_stock_softmax{false};
+std::atomic<std::int64_t> g_own_softmax_rows{0};
 
 // Measured on the 2-core AVX-512 BF16 development machine (docs/PERFORMANCE.md, bench
 // `attention`): with a whole key row per tile the score tile of 256 queries x 4096 keys is
@@ -93,6 +95,7 @@ void softmax_rows_bf16(std::uint16_t* data, std::int64_t rows, std::int64_t cols
 // In place on a contiguous [rows, cols] bf16 score tile of finite values.
 void softmax_rows_inplace(torch::Tensor& s, std::vector<float>& buf) {
   buf.resize(std::size_t(s.size(1)));
+  g_own_softmax_rows.fetch_add(s.size(0), std::memory_order_relaxed);
   softmax_rows_bf16(reinterpret_cast<std::uint16_t*>(s.data_ptr<at::BFloat16>()), s.size(0), s.size(1), buf.data());
 }
 
@@ -198,10 +201,31 @@ torch::Tensor attention_tiled(const torch::Tensor& q, const torch::Tensor& k, co
   return out.view({B, Nq, C});
 }
 
+#if TEXTURE_TORCH_HAS_FUSED_ATTENTION
+static torch::Tensor attention_fused(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+                              std::int64_t heads, double scale) {
+  const auto B = q.size(0), Nq = q.size(1), Nk = k.size(1), C = q.size(2), D = C / heads;
+  const auto qh = q.view({B, Nq, heads, D}).transpose(1, 2);
+  const auto kh = k.view({B, Nk, heads, D}).transpose(1, 2);
+  const auto vh = v.view({B, Nk, heads, D}).transpose(1, 2);
+  const auto o = at::scaled_dot_product_attention(qh, kh, vh, /*attn_mask=*/{}, /*dropout_p=*/0.0,
+                                                  /*is_causal=*/false, /*scale=*/scale);
+  return o.transpose(1, 2).reshape({B, Nq, C});
+}
+#endif
+
 torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                         std::int64_t heads, double scale, bool upcast_softmax) {
   const bool recording = at::GradMode::is_enabled() && (q.requires_grad() || k.requires_grad() || v.requires_grad());
   FlopCounter::add(4.0 * double(q.size(0)) * double(q.size(1)) * double(k.size(1)) * double(q.size(2)));
+  if (q.is_cuda()) {
+    // On a GPU the tiles' host-side loop would dominate; the fused kernel (flash / memory-
+    // efficient, softmax accumulated in float32, autograd included) where libtorch has one.
+#if TEXTURE_TORCH_HAS_FUSED_ATTENTION
+    if (q.size(2) % heads == 0) return attention_fused(q, k, v, heads, scale);
+#endif
+    return attention_reference(q, k, v, heads, scale, upcast_softmax);
+  }
   const bool tiny = q.size(1) * k.size(1) < kTiledMinScores;
   if (recording || tiny) return attention_reference(q, k, v, heads, scale, upcast_softmax);
   return attention_tiled(q, k, v, heads, scale, attention_tiling());
@@ -212,6 +236,8 @@ void set_attention_tiling(AttentionTiling tiling) {
   g_key_block = tiling.key_block;
   g_stock_softmax = tiling.stock_softmax;
 }
+
+std::int64_t own_softmax_rows() { return g_own_softmax_rows.load(std::memory_order_relaxed); }
 
 AttentionTiling attention_tiling() { return {g_query_block.load(), g_key_block.load(), g_stock_softmax.load()}; }
 

@@ -36,10 +36,16 @@ torch::Tensor attention_reference(const torch::Tensor& q, const torch::Tensor& k
                                   std::int64_t heads, double scale, bool upcast_softmax);
 torch::Tensor attention_tiled(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                               std::int64_t heads, double scale, AttentionTiling tiling = {});
-// The one networks call: the tiled path for large inference shapes, the reference path when
-// autograd is recording (training) or the problem is tiny (where tiling buys nothing).
+// The one networks call: on the CPU the tiled path for large inference shapes, the reference
+// path when autograd is recording (training) or the problem is tiny (where tiling buys
+// nothing); on CUDA libtorch's fused scaled_dot_product_attention (libtorch >= 2.1,
+// diffusion/torch_compat.h), else the reference path.
 torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                         std::int64_t heads, double scale, bool upcast_softmax);
+
+// How many score rows the vectorised bf16 row softmax has processed in this process (tests
+// tell it apart from at::softmax with it: the two round identically on most inputs).
+std::int64_t own_softmax_rows();
 
 // Process-wide tiling override for benchmarks (0 fields = automatic).
 void set_attention_tiling(AttentionTiling tiling);

@@ -3,7 +3,10 @@
 #include <ATen/ATen.h>
 #include <ATen/autocast_mode.h>
 #include <c10/core/impl/LocalDispatchKeySet.h>
+#include <ATen/core/dispatch/Dispatcher.h>
 #include <torch/library.h>
+
+#include "diffusion/torch_compat.h"
 
 namespace texture::diffusion {
 namespace {
@@ -31,35 +34,51 @@ at::Tensor layer_norm_fp32(const at::Tensor& input, at::IntArrayRef normalized_s
   return at::layer_norm(x, normalized_shape, f32(weight), f32(bias), eps, cudnn_enable);
 }
 
-TORCH_LIBRARY_IMPL(aten, AutocastCPU, m) {
-  m.impl("group_norm", TORCH_FN(group_norm_fp32));
-  m.impl("layer_norm", TORCH_FN(layer_norm_fp32));
+// libtorch 2.x runs layer_norm / group_norm in float32 under CPU autocast itself (its op lists
+// are shared across devices); registering ours over it would only print an "overriding a
+// previously registered kernel" warning. So register where the op has no AutocastCPU kernel.
+[[maybe_unused]] bool has_autocast_cpu_kernel(const char* op) {
+  const auto handle = c10::Dispatcher::singleton().findOp(c10::OperatorName(op, ""));
+  return handle.has_value() && handle->hasKernelForDispatchKey(c10::DispatchKey::AutocastCPU);
+}
+
+void register_norm_kernels() {
+  // Kept alive for the process: destroying a Library deregisters its kernels.
+  static torch::Library* library = [] {
+    auto* lib = new torch::Library(torch::Library::IMPL, "aten", c10::DispatchKey::AutocastCPU, __FILE__, __LINE__);
+#if TEXTURE_TORCH_AT_LEAST(2, 0)
+    const bool need_group_norm = !has_autocast_cpu_kernel("aten::group_norm");
+    const bool need_layer_norm = !has_autocast_cpu_kernel("aten::layer_norm");
+#else
+    const bool need_group_norm = true, need_layer_norm = true;
+#endif
+    if (need_group_norm) lib->impl("group_norm", TORCH_FN(group_norm_fp32));
+    if (need_layer_norm) lib->impl("layer_norm", TORCH_FN(layer_norm_fp32));
+    return lib;
+  }();
+  (void)library;
 }
 
 }  // namespace
 
-void ensure_autocast_kernels() {}
+void ensure_autocast_kernels() { register_norm_kernels(); }
 
-AutocastScope::AutocastScope(const c10::Device& device, c10::ScalarType compute)
-    : cpu_(at::autocast::is_cpu_enabled()),
-      gpu_(at::autocast::is_enabled()),
-      cpu_dtype_(at::autocast::get_autocast_cpu_dtype()),
-      gpu_dtype_(at::autocast::get_autocast_gpu_dtype()) {
+AutocastScope::AutocastScope(const c10::Device& device, c10::ScalarType compute) : saved_(AutocastState::current()) {
   if (compute == at::kFloat) return;
+  AutocastState on = saved_;
   if (device.is_cpu()) {
-    at::autocast::set_autocast_cpu_dtype(compute);
-    at::autocast::set_cpu_enabled(true);
+    ensure_autocast_kernels();
+    on.cpu_enabled = true;
+    on.cpu_dtype = compute;
   } else {
-    at::autocast::set_autocast_gpu_dtype(compute);
-    at::autocast::set_enabled(true);
+    on.cuda_enabled = true;
+    on.cuda_dtype = compute;
   }
+  on.apply();
 }
 
 AutocastScope::~AutocastScope() {
-  at::autocast::set_cpu_enabled(cpu_);
-  at::autocast::set_enabled(gpu_);
-  at::autocast::set_autocast_cpu_dtype(cpu_dtype_);
-  at::autocast::set_autocast_gpu_dtype(gpu_dtype_);
+  saved_.apply();
   at::autocast::clear_cache();
 }
 

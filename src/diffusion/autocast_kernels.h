@@ -3,16 +3,19 @@
 // float32 weights ("expected scalar type BFloat16 but found Float"), which is exactly what
 // bf16 autocast over float32 master weights produces (conv2d -> bf16 -> GroupNorm). This file
 // registers AutocastCPU kernels for aten::group_norm and aten::layer_norm (the same problem)
-// that run them in float32, the policy PyTorch itself adopted later for norms. Written here because no libtorch 1.13 option does it.
+// that run them in float32, the policy PyTorch itself adopted later for norms (libtorch 2.x has
+// its own, and then nothing is registered). Written here because no libtorch 1.13 option does it.
 #pragma once
 
 #include <c10/core/Device.h>
 #include <c10/core/ScalarType.h>
 
+#include "diffusion/torch_compat.h"
+
 namespace texture::diffusion {
 
 // Autocast for the forward passes of one training step: `compute` (bf16) on the CPU, fp16 on
-// CUDA; nothing for float32. Restores the thread's previous autocast state and drops
+// CUDA; nothing for float32. Registers the CPU norm kernels first (ensure_autocast_kernels). Restores the thread's previous autocast state and drops
 // autocast's weight-cast cache when it ends (the weights change every step).
 class AutocastScope {
  public:
@@ -22,12 +25,11 @@ class AutocastScope {
   AutocastScope& operator=(const AutocastScope&) = delete;
 
  private:
-  bool cpu_, gpu_;
-  c10::ScalarType cpu_dtype_, gpu_dtype_;
+  AutocastState saved_;
 };
 
-// The registration is static; calling this (a no-op) from code that uses CPU autocast makes
-// sure the linker keeps the registering object file from the static library.
+// Registers the kernels above once per process (thread-safe; later calls do nothing). Called by
+// AutocastScope; code that turns CPU autocast on by other means calls it first.
 void ensure_autocast_kernels();
 
 }  // namespace texture::diffusion

@@ -10,9 +10,9 @@
 #include <ATen/ATen.h>
 #include <nlohmann/json.hpp>
 #include <torch/utils.h>
-#include <ATen/autocast_mode.h>
 #include <torch/types.h>
 #include <torch/nn/utils/clip_grad.h>
+#include <torch/cuda.h>
 #include <torch/optim/adamw.h>
 
 #include "core/error.h"
@@ -22,6 +22,7 @@
 #include "diffusion/clip_text.h"
 #include "diffusion/runtime.h"
 #include "diffusion/tiny_model.h"
+#include "diffusion/torch_compat.h"
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
 #include "diffusion/weights.h"
@@ -47,17 +48,24 @@ template <class F>
 BenchRow time_calls(const std::string& label, const BenchOptions& o, F&& call) {
   BenchRow row;
   row.label = label;
+  // CUDA kernels run asynchronously: a call is done when the device is idle again.
+  const bool cuda = choose_device(o.device).is_cuda();
+  auto call_and_wait = [&] {
+    call();
+    if (cuda) torch::cuda::synchronize();
+  };
   {
     FlopCounter counter;
-    call();  // the first call is also the warm-up; it counts the FLOPs
+    call_and_wait();  // the first call is also the warm-up; it counts the FLOPs
     row.gflop = counter.flops() / 1e9;
   }
-  for (int i = 1; i < o.warmup; ++i) call();
+  for (int i = 1; i < o.warmup; ++i) call_and_wait();
+  reset_cuda_peak_allocated();  // the peak of the timed calls, not of the set-up
   std::vector<double> cpu;
   for (int i = 0; i < std::max(1, o.repeat); ++i) {
     const auto t0 = clock_type::now();
     const double c0 = process_cpu_seconds();
-    call();
+    call_and_wait();
     row.times_s.push_back(seconds_since(t0));
     cpu.push_back(process_cpu_seconds() - c0);
   }
@@ -246,6 +254,7 @@ BenchReport run_bench(const BenchOptions& o) {
          " (expected unet, vae-encode, vae-decode, text-encoder, attention, load or train-step)");
   }
   r.peak_rss_gb = peak_rss_gb();
+  r.peak_gpu_gb = cuda_peak_allocated_gb();
   return r;
 }
 
@@ -272,6 +281,10 @@ std::string bench_report_text(const BenchReport& r) {
   }
   std::snprintf(buf, sizeof buf, "peak RSS %.2f GB\n", r.peak_rss_gb);
   s += buf;
+  if (r.peak_gpu_gb) {
+    std::snprintf(buf, sizeof buf, "peak GPU memory %.2f GB (the timed calls)\n", *r.peak_gpu_gb);
+    s += buf;
+  }
   return s;
 }
 
@@ -287,6 +300,8 @@ std::string bench_report_json(const BenchReport& r) {
   j["model_gb"] = r.model_gb;
   j["setup_s"] = r.setup_s;
   j["peak_rss_gb"] = r.peak_rss_gb;
+  if (r.peak_gpu_gb) j["peak_gpu_gb"] = *r.peak_gpu_gb;
+  j["libtorch"] = torch_version_string();
   double load[3] = {0, 0, 0};
   if (getloadavg(load, 3) == 3) j["load_average"] = load[0];
   j["rows"] = nlohmann::json::array();

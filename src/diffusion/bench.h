@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,7 @@ struct BenchReport {
   double model_gb = 0;
   double setup_s = 0;  // building / loading the models
   double peak_rss_gb = 0;
+  std::optional<double> peak_gpu_gb;  // CUDA only
   std::vector<BenchRow> rows;
 };
 

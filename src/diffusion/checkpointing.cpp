@@ -1,15 +1,19 @@
 #include "diffusion/checkpointing.h"
 
-#include <ATen/autocast_mode.h>
+#include <atomic>
+
 #include <ATen/core/ivalue.h>
 #include <torch/csrc/autograd/autograd.h>
 #include <torch/csrc/autograd/custom_function.h>
 #include <torch/csrc/autograd/grad_mode.h>
 
 #include "core/error.h"
+#include "diffusion/torch_compat.h"
 
 namespace texture::diffusion {
 namespace {
+
+std::atomic<std::int64_t> g_recomputations{0};
 
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
@@ -17,33 +21,19 @@ using torch::autograd::variable_list;
 // The closure travels in the context as an IValue capsule (saved_data holds IValues only).
 struct FnHolder : torch::CustomClassHolder {
   CheckpointedFn fn;
-  bool cpu_autocast = false, gpu_autocast = false;
-  at::ScalarType cpu_dtype = at::kBFloat16, gpu_dtype = at::kHalf;
+  AutocastState autocast;  // the forward's, re-applied for the recomputation
 };
 
 // Sets the thread's autocast state for the recomputation and restores it afterwards.
-class AutocastState {
+class AutocastStateGuard {
  public:
-  explicit AutocastState(const FnHolder& h)
-      : cpu_(at::autocast::is_cpu_enabled()),
-        gpu_(at::autocast::is_enabled()),
-        cpu_dtype_(at::autocast::get_autocast_cpu_dtype()),
-        gpu_dtype_(at::autocast::get_autocast_gpu_dtype()) {
-    at::autocast::set_cpu_enabled(h.cpu_autocast);
-    at::autocast::set_enabled(h.gpu_autocast);
-    at::autocast::set_autocast_cpu_dtype(h.cpu_dtype);
-    at::autocast::set_autocast_gpu_dtype(h.gpu_dtype);
-  }
-  ~AutocastState() {
-    at::autocast::set_cpu_enabled(cpu_);
-    at::autocast::set_enabled(gpu_);
-    at::autocast::set_autocast_cpu_dtype(cpu_dtype_);
-    at::autocast::set_autocast_gpu_dtype(gpu_dtype_);
-  }
+  explicit AutocastStateGuard(const AutocastState& during) : saved_(AutocastState::current()) { during.apply(); }
+  ~AutocastStateGuard() { saved_.apply(); }
+  AutocastStateGuard(const AutocastStateGuard&) = delete;
+  AutocastStateGuard& operator=(const AutocastStateGuard&) = delete;
 
  private:
-  bool cpu_, gpu_;
-  at::ScalarType cpu_dtype_, gpu_dtype_;
+  AutocastState saved_;
 };
 
 class CheckpointFunction : public torch::autograd::Function<CheckpointFunction> {
@@ -82,8 +72,9 @@ class CheckpointFunction : public torch::autograd::Function<CheckpointFunction> 
     variable_list outputs;
     {
       at::AutoGradMode grad(true);
-      AutocastState autocast(*holder);
+      AutocastStateGuard autocast(holder->autocast);
       outputs = holder->fn(inputs);
+      g_recomputations.fetch_add(1, std::memory_order_relaxed);
     }
     if (outputs.size() != grad_outputs.size()) fail("checkpointing: the recomputation returned a different output count");
     // Only outputs that are part of the graph take part; a missing gradient is a zero one.
@@ -108,11 +99,10 @@ std::vector<at::Tensor> checkpointed(const CheckpointedFn& fn, const std::vector
   if (!at::GradMode::is_enabled()) return fn(inputs);
   auto holder = c10::make_intrusive<FnHolder>();
   holder->fn = fn;
-  holder->cpu_autocast = at::autocast::is_cpu_enabled();
-  holder->gpu_autocast = at::autocast::is_enabled();
-  holder->cpu_dtype = at::autocast::get_autocast_cpu_dtype();
-  holder->gpu_dtype = at::autocast::get_autocast_gpu_dtype();
+  holder->autocast = AutocastState::current();
   return CheckpointFunction::apply(holder, at::TensorList(inputs));
 }
+
+std::int64_t checkpoint_recomputation_count() { return g_recomputations.load(std::memory_order_relaxed); }
 
 }  // namespace texture::diffusion

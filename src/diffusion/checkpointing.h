@@ -8,6 +8,7 @@
 // state of the forward is restored for the recomputation, as torch.utils.checkpoint does.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -21,5 +22,9 @@ using CheckpointedFn = std::function<std::vector<at::Tensor>(const std::vector<a
 // the gradient w.r.t. inputs and the parameters fn uses equals plain autograd's. Without grad
 // mode (inference) it simply calls fn. Inputs may be undefined or not require grad.
 std::vector<at::Tensor> checkpointed(const CheckpointedFn& fn, const std::vector<at::Tensor>& inputs);
+
+// How many recomputations the backward passes of this process have run (all threads): the
+// observable difference between checkpointing and plain autograd, for tests and the bench.
+std::int64_t checkpoint_recomputation_count();
 
 }  // namespace texture::diffusion

@@ -4,13 +4,15 @@
 
 #include <ATen/ATen.h>
 #include <ATen/CPUGeneratorImpl.h>
-#include <ATen/autocast_mode.h>
 #include <torch/nn/module.h>
 #include <torch/utils.h>
+
+#include "diffusion/torch_compat.h"
 
 namespace texture::diffusion {
 namespace {
 thread_local FlopCounter* t_counter = nullptr;
+thread_local FastPathCounts t_fast_paths;
 at::TensorOptions options(LayerAlloc a) { return at::TensorOptions().dtype(a.dtype); }
 }  // namespace
 
@@ -21,8 +23,10 @@ Conv2dImpl::Conv2dImpl(std::int64_t in, std::int64_t out, std::int64_t kernel, s
   if (with_bias) bias = register_parameter("bias", at::empty({out}, options(alloc)));
 }
 
+FastPathCounts fast_path_counts() { return t_fast_paths; }
+
 bool plain_inference_mode() {
-  return !at::GradMode::is_enabled() && !at::autocast::is_cpu_enabled() && !at::autocast::is_enabled();
+  return !at::GradMode::is_enabled() && !autocast_enabled();
 }
 
 namespace {
@@ -74,7 +78,10 @@ torch::Tensor Conv2dImpl::forward(const torch::Tensor& x) {
   if (square && plain_inference(x, weight)) {
     const auto k = weight.size(2);
     const auto Ho = (x.size(2) + 2 * padding - k) / stride + 1, Wo = (x.size(3) + 2 * padding - k) / stride + 1;
-    if (x.size(0) * Ho * Wo <= kGemmConvMaxPositions) y = conv_as_gemm(x, weight, bias, stride, padding);
+    if (x.size(0) * Ho * Wo <= kGemmConvMaxPositions) {
+      y = conv_as_gemm(x, weight, bias, stride, padding);
+      ++t_fast_paths.gemm_conv;
+    }
   }
   if (!y.defined()) y = at::conv2d(x, weight, bias, {stride, stride}, {padding, padding});
   if (t_counter) FlopCounter::add(2.0 * double(y.numel()) * double(weight.size(1) * weight.size(2) * weight.size(3)));
@@ -96,6 +103,7 @@ torch::Tensor LinearImpl::forward(const torch::Tensor& x) {
     auto sizes = x.sizes().vec();
     sizes.back() = weight.size(0);
     y = at::mm(x.reshape({-1, x.size(-1)}), weight.t()).add_(bias).view(sizes);
+    ++t_fast_paths.inplace_bias_linear;
   } else {
     y = at::linear(x, weight, bias);
   }
@@ -117,7 +125,10 @@ namespace {
 // two (vectorised) conversions, which is also the more accurate order (statistics and the
 // activation in float32, one rounding at the end).
 bool low_precision_inference(const torch::Tensor& x, const torch::Tensor& weight) {
-  return plain_inference_linear(x, weight) && (x.scalar_type() == at::kBFloat16 || x.scalar_type() == at::kHalf);
+  const bool yes =
+      plain_inference_linear(x, weight) && (x.scalar_type() == at::kBFloat16 || x.scalar_type() == at::kHalf);
+  if (yes) ++t_fast_paths.float32_norm;
+  return yes;
 }
 
 // group_norm of x in float32 (the caller rounds back to x's dtype).

@@ -43,6 +43,15 @@ TORCH_MODULE(Linear);
 // what a backward pass needs, and autocast's mixed dtypes would be silently rounded by them.
 bool plain_inference_mode();
 
+// How often this thread took each inference fast path: the observable difference between the
+// fast paths and the stock ops they replace, so tests can tell which one ran.
+struct FastPathCounts {
+  std::int64_t gemm_conv = 0;            // 3x3 / 1x1 convolution as im2col + GEMM
+  std::int64_t inplace_bias_linear = 0;  // Linear as GEMM + in-place bias
+  std::int64_t float32_norm = 0;         // bf16 / fp16 GroupNorm or LayerNorm computed in float32
+};
+FastPathCounts fast_path_counts();
+
 class GroupNormImpl : public torch::nn::Module {
  public:
   GroupNormImpl(std::int64_t groups, std::int64_t channels, double eps, LayerAlloc alloc);

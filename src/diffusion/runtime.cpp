@@ -14,6 +14,11 @@
 #include "core/error.h"
 #include "core/memory.h"
 
+#ifdef TEXTURE_WITH_CUDA
+#include <c10/cuda/CUDACachingAllocator.h>
+#include <c10/cuda/CUDAFunctions.h>
+#endif
+
 namespace texture::diffusion {
 namespace {
 
@@ -86,6 +91,24 @@ std::string dtype_label(c10::ScalarType dtype) {
     case c10::kDouble: return "fp64";
     default: return c10::toString(dtype);
   }
+}
+
+std::optional<double> cuda_peak_allocated_gb() {
+#ifdef TEXTURE_WITH_CUDA
+  if (!torch::cuda::is_available()) return std::nullopt;
+  namespace alloc = c10::cuda::CUDACachingAllocator;
+  const auto stats = alloc::getDeviceStats(c10::cuda::current_device());
+  const auto aggregate = static_cast<std::size_t>(alloc::StatType::AGGREGATE);
+  return double(stats.allocated_bytes[aggregate].peak) / 1e9;
+#else
+  return std::nullopt;
+#endif
+}
+
+void reset_cuda_peak_allocated() {
+#ifdef TEXTURE_WITH_CUDA
+  if (torch::cuda::is_available()) c10::cuda::CUDACachingAllocator::resetPeakStats(c10::cuda::current_device());
+#endif
 }
 
 }  // namespace texture::diffusion

@@ -3,6 +3,7 @@
 // first; the dtype names are the ones of MethodConfig::guide.dtype and of the CLI's --dtype.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <c10/core/Device.h>
@@ -26,5 +27,11 @@ c10::Device choose_device(const std::string& name = "auto");
 // else fp32. fp16 on the CPU is refused (libtorch 1.13 has no fast CPU half kernels).
 c10::ScalarType parse_dtype(const std::string& name, const c10::Device& device);
 std::string dtype_label(c10::ScalarType dtype);  // "fp32", "bf16", "fp16"
+
+// Peak bytes held by libtorch's CUDA caching allocator on the current device since the start
+// or the last reset, in GB (1e9); nullopt without a CUDA build of libtorch or a CUDA device.
+// This is what an 8 GB card must hold (docs/PERFORMANCE.md "GPU").
+std::optional<double> cuda_peak_allocated_gb();
+void reset_cuda_peak_allocated();
 
 }  // namespace texture::diffusion

@@ -36,10 +36,10 @@ std::string run_and_capture(const std::string& cmd) {
 
 TEST(UnwrapCli, AgreesWithTheIndependentChecker) {
   const fs::path dir = test::cgal_meshes_dir();
-  if (dir.empty()) GTEST_SKIP() << "libcgal-demo data not installed";
+  TEXTURE_REQUIRE(!dir.empty(), "libcgal-demo data");
   const std::string py = python_with_numpy();
   const fs::path checker = test::shared_dir() / "tools" / "uvcheck.py";
-  if (py.empty() || !fs::exists(checker)) GTEST_SKIP() << "uvcheck.py or numpy not available";
+  TEXTURE_REQUIRE(!py.empty() && fs::exists(checker), "python3-numpy or ../shared/tools/uvcheck.py");
   const fs::path out = test::temp_dir("unwrap_cli") / "cow.obj";
   const auto r = test::run_cli("unwrap " + test::shell_quote((dir / "cow.off").string()) + " -o " +
                                test::shell_quote(out.string()) + " --json");
@@ -63,7 +63,7 @@ TEST(UnwrapCli, AgreesWithTheIndependentChecker) {
 
 TEST(UnwrapCli, KeepsOwnUvsUnlessReunwrap) {
   const fs::path dir = test::cgal_meshes_dir();
-  if (dir.empty()) GTEST_SKIP() << "libcgal-demo data not installed";
+  TEXTURE_REQUIRE(!dir.empty(), "libcgal-demo data");
   const fs::path tmp = test::temp_dir("unwrap_cli_keep");
   const std::string first = (tmp / "first.obj").string(), second = (tmp / "second.obj").string();
   auto r = test::run_cli("unwrap " + test::shell_quote((dir / "nefertiti.off").string()) + " -o " +
@@ -93,7 +93,9 @@ TEST(UnwrapCli, MissingOrBrokenInputIsOneLineError) {
   r = test::run_cli("unwrap " + test::shell_quote(broken.string()) + " -o " + test::shell_quote((tmp / "out.obj").string()));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_FALSE(r.signaled);
-  EXPECT_NE(r.err.find("error"), std::string::npos);
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find("broken.off"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;  // one line
 }
 
 }  // namespace

@@ -355,7 +355,7 @@ class CgalUnwrap : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(CgalUnwrap, IsValid) {
   const auto dir = test::cgal_meshes_dir();
-  if (dir.empty()) GTEST_SKIP() << "libcgal-demo data not installed";
+  TEXTURE_REQUIRE(!dir.empty(), "libcgal-demo data");
   const Mesh before = load_mesh((dir / (std::string(GetParam()) + ".off")).string());
   Mesh m = before;
   const UnwrapStats s = unwrap(m);

@@ -79,7 +79,9 @@ TEST(CliAugment, BadInputIsAOneLineError) {
   auto r = test::run_cli("augment " + test::shell_quote((dir / "missing.obj").string()) + " -o " +
                          test::shell_quote((dir / "out.obj").string()) + " --seed 1");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("error: "), std::string::npos);
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find("missing.obj"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;  // one line
   EXPECT_FALSE(fs::exists(dir / "out.obj"));
 
   const fs::path in = write_bumpy_sphere(dir);

@@ -42,7 +42,7 @@ fs::path textured_cow(const fs::path& dir) {
 TEST(CliDataset, WritesTheSamplesTheirIndexAndAContactSheet) {
   const fs::path dir = test::temp_dir("cli-dataset");
   const fs::path cow = textured_cow(dir);
-  if (cow.empty()) GTEST_SKIP() << "libcgal-demo data not installed";
+  TEXTURE_REQUIRE(!cow.empty(), "libcgal-demo data");
   write_text_atomically(dir / "small.json",
                         R"({"transfer": {"dataset_image_size": 64, "dataset_render_size": 96}})");
   const std::string args = "dataset " + shell_quote(cow.string()) + " --images-per-direction 2 --seed 3 --config " +
@@ -91,7 +91,7 @@ TEST(CliDataset, WritesTheSamplesTheirIndexAndAContactSheet) {
 
 TEST(CliDataset, RefusesAnUntexturedMeshInOneLine) {
   const fs::path meshes = test::cgal_meshes_dir();
-  if (meshes.empty()) GTEST_SKIP() << "libcgal-demo data not installed";
+  TEXTURE_REQUIRE(!meshes.empty(), "libcgal-demo data");
   const fs::path dir = test::temp_dir("cli-dataset-plain");
   const std::string cow = (meshes / "cow.off").string();
   const auto r = test::run_cli("dataset " + shell_quote(cow) + " -o " + shell_quote((dir / "out").string()));

@@ -94,7 +94,9 @@ TEST(DiffusionCli, SchedulerAndTextEncoderRunners) {
   const auto bad = test::run_cli("debug run text-encoder --model " + shell_quote(fixture("unet_depth")) + " --case " +
                                  shell_quote(c) + " -o " + shell_quote(te));
   EXPECT_EQ(bad.exit_code, 1);
-  EXPECT_NE(bad.err.find("error: "), std::string::npos);
+  EXPECT_EQ(bad.err.rfind("error: ", 0), 0u) << bad.err;
+  EXPECT_NE(bad.err.find("unet_depth"), std::string::npos) << bad.err;  // names the folder
+  EXPECT_EQ(bad.err.find('\n'), bad.err.size() - 1) << bad.err;
 }
 
 TEST(DiffusionCli, Depth2ImgRunner) {

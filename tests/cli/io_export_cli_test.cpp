@@ -29,12 +29,13 @@ std::pair<int, std::string> validate(const std::vector<fs::path>& files) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::read_whole(out)};
 }
 
-bool validator_available() {
-  return std::system("command -v node >/dev/null 2>&1") == 0 &&
-         fs::exists(test::source_dir() / ".tools" / "node_modules" / "gltf-validator" / "package.json");
-}
-
+// Without the validator: a failure under CI, a note elsewhere (the rest of the test still runs).
 void expect_valid(const std::vector<fs::path>& files) {
+  if (!test::gltf_validator_available()) {
+    if (test::running_in_ci()) ADD_FAILURE() << "node or gltf-validator is missing, and CI=true requires it";
+    else std::printf("note: node or gltf-validator missing; %zu GLB(s) not validated\n", files.size());
+    return;
+  }
   const auto [code, report] = validate(files);
   EXPECT_EQ(code, 0) << report;
   size_t clean = 0;
@@ -43,7 +44,7 @@ void expect_valid(const std::vector<fs::path>& files) {
 }
 
 TEST(IoCli, ConvertWritesObjAndGlbThatValidate) {
-  if (!validator_available()) GTEST_SKIP() << "node or gltf-validator missing (scripts/install-deps.sh installs it)";
+  TEXTURE_REQUIRE(test::gltf_validator_available(), "node or gltf-validator");
   const fs::path dir = test::temp_dir("io_cli_convert");
   const std::string vase = (test::source_dir() / "examples" / "vase.obj").string();
   test::write_file(dir / "plain.obj", test::cube_obj(false));
@@ -55,7 +56,12 @@ TEST(IoCli, ConvertWritesObjAndGlbThatValidate) {
   EXPECT_TRUE(fs::exists(dir / "vase_texture.png"));
   EXPECT_NE(test::read_whole(dir / "vase.mtl").find("map_Kd vase_texture.png"), std::string::npos);
   expect_valid({dir / "vase.glb", dir / "plain.glb"});
+}
 
+// Needs no validator: always runs.
+TEST(IoCli, ConvertNormalizedUsesThePaintersFrameAndDefaultKeepsTheInputs) {
+  const fs::path dir = test::temp_dir("io_cli_convert_normalized");
+  const std::string vase = (test::source_dir() / "examples" / "vase.obj").string();
   // --normalized: the painter's frame (max distance from the mean 0.6, mean at (0, 0.25, 0)).
   auto r = test::run_cli("convert --normalized " + shell_quote(vase) + " " + shell_quote((dir / "n.glb").string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -68,9 +74,14 @@ TEST(IoCli, ConvertWritesObjAndGlbThatValidate) {
   EXPECT_NEAR(max_norm, 0.6, 1e-4);
   EXPECT_NEAR(mean.y(), 0.25, 1e-4);
   // Default: the input's own frame.
+  r = test::run_cli("convert " + shell_quote(vase) + " " + shell_quote((dir / "vase.glb").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
   const MeshStats original = compute_mesh_stats(load_mesh(vase));
   const MeshStats converted = compute_mesh_stats(load_mesh((dir / "vase.glb").string()));
   EXPECT_TRUE(original.bbox_max.isApprox(converted.bbox_max, 1e-6f));
+  // and the normalised copy really moved (the vase is not already in the painter's frame)
+  const MeshStats moved = compute_mesh_stats(load_mesh((dir / "n.glb").string()));
+  EXPECT_FALSE(original.bbox_max.isApprox(moved.bbox_max, 1e-3f));
 }
 
 TEST(IoCli, DemoExportsTheBundledExample) {
@@ -83,7 +94,7 @@ TEST(IoCli, DemoExportsTheBundledExample) {
   const Mesh m = load_mesh((dir / "mesh.glb").string());
   EXPECT_TRUE(m.has_uvs());
   EXPECT_TRUE(m.has_texture());
-  if (validator_available()) expect_valid({dir / "mesh.glb"});
+  expect_valid({dir / "mesh.glb"});
 }
 
 TEST(IoCli, InfoJsonReportsTopology) {
@@ -109,7 +120,7 @@ TEST(IoCli, InfoJsonReportsTopology) {
 // byte-identical to the in-process one.
 TEST(IoCli, EveryCgalMeshLoadsConvertsAndValidates) {
   const fs::path meshes = test::cgal_meshes_dir();
-  if (meshes.empty()) GTEST_SKIP() << "libcgal-demo is not installed";
+  TEXTURE_REQUIRE(!meshes.empty(), "libcgal-demo data");
   const fs::path dir = test::temp_dir("io_cli_cgal");
   std::vector<fs::path> glbs;
   for (const auto& e : fs::directory_iterator(meshes)) {
@@ -124,7 +135,7 @@ TEST(IoCli, EveryCgalMeshLoadsConvertsAndValidates) {
     ASSERT_NO_THROW(save_glb(glbs.back().string(), m, nullptr));
   }
   EXPECT_GT(glbs.size(), 100u);
-  if (validator_available()) expect_valid(glbs);
+  expect_valid(glbs);
 
   for (const char* name : {"elephant", "cow", "bunny00", "bear", "camel", "armadillo"}) {
     SCOPED_TRACE(name);

@@ -48,7 +48,8 @@ TEST(LearnCli, UntexturedMeshIsAOneLineError) {
   const auto r = test::run_cli("learn " + shell_quote((dir / "plain.obj").string()) + " -o " +
                                shell_quote((dir / "c").string()) + depth_model_arg() + " --steps 1");
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_NE(r.err.find("texture"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find("plain.obj: has no texture"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;  // one line
   EXPECT_FALSE(fs::exists(dir / "c"));
 }
@@ -88,7 +89,8 @@ TEST(LearnCli, LearnsAConceptAndPaintsAnotherMeshWithIt) {
                                    600);
   ASSERT_EQ(paint.exit_code, 0) << paint.err;
   EXPECT_TRUE(fs::is_regular_file(run / "mesh.glb"));
-  EXPECT_NE(paint.err.find("concept"), std::string::npos) << paint.err;  // the model summary names it
+  // The model summary names the concept folder and its 7 tokens.
+  EXPECT_NE(paint.err.find(concept.string() + ": 7 tokens"), std::string::npos) << paint.err;
 
   // A folder that is not a concept: one line, exit 1.
   const auto bad = test::run_cli("paint " + shell_quote((dir / "target.obj").string()) + " -o " +

@@ -83,8 +83,11 @@ TEST(NetworksCli, MakeTinyModelThenBenchReadsIt) {
   ASSERT_EQ(j["rows"].size(), 1u);
   EXPECT_GT(j["rows"][0]["median_s"].get<double>(), 0);
   EXPECT_GT(j["rows"][0]["gflop"].get<double>(), 0);
-  EXPECT_GT(j["peak_rss_gb"].get<double>(), 0);
   EXPECT_GT(j["parameters"].get<double>(), 1e6);
+  // The process held at least the float32 weights, and less than the machine has: a wrong unit
+  // (bytes, KiB) or an unset value falls outside.
+  EXPECT_GE(j["peak_rss_gb"].get<double>(), j["parameters"].get<double>() * 4 / 1e9);
+  EXPECT_LT(j["peak_rss_gb"].get<double>(), 64.0);
   r = test::run_cli("bench load --model " + shell_quote(dir.string()) + " --model " + shell_quote(dir.string()) +
                     " --dtype bf16 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -80,11 +80,6 @@ inline std::filesystem::path fast_paint_config(const std::filesystem::path& dir)
   return path;
 }
 
-inline bool gltf_validator_available() {
-  return std::system("command -v node >/dev/null 2>&1") == 0 &&
-         std::filesystem::exists(source_dir() / ".tools" / "node_modules" / "gltf-validator" / "package.json");
-}
-
 // scripts/validate-gltf.mjs on one file: exit code and report.
 inline std::pair<int, std::string> validate_gltf(const std::filesystem::path& file) {
   const auto out = file.parent_path() / "validator-report.txt";

@@ -49,7 +49,7 @@ class PaintCgalMesh : public ::testing::TestWithParam<MeshCase> {};
 
 TEST_P(PaintCgalMesh, CompletesWritesEveryOutputAndTheGlbValidates) {
   const MeshCase& c = GetParam();
-  if (test::cgal_meshes_dir().empty()) GTEST_SKIP() << "libcgal-demo data missing (apt install libcgal-demo)";
+  TEXTURE_REQUIRE(!test::cgal_meshes_dir().empty(), "libcgal-demo data");
   const fs::path dir = test::temp_dir(std::string("paint_cli_") + c.mesh);
   const fs::path run = dir / "run";
   std::string args = "paint " + mesh_arg(c.mesh) + " --prompt 'a painted animal' -o " + shell_quote(run.string()) +
@@ -92,7 +92,7 @@ TEST_P(PaintCgalMesh, CompletesWritesEveryOutputAndTheGlbValidates) {
   EXPECT_EQ(checkpoint->state.next_view, c.view_count);
   EXPECT_EQ(static_cast<int>(load_method_config((run / "config.json").string()).camera.views.size()), c.view_count);
 
-  if (!test::gltf_validator_available()) GTEST_SKIP() << "node or gltf-validator missing (scripts/install-deps.sh)";
+  TEXTURE_REQUIRE(test::gltf_validator_available(), "node or gltf-validator");
   const auto [code, report] = test::validate_gltf(run / "mesh.glb");
   EXPECT_EQ(code, 0) << report;
   EXPECT_NE(report.find(": 0 errors"), std::string::npos) << report;
@@ -131,7 +131,7 @@ float max_abs_diff(const Image& a, const Image& b) {
 }
 
 TEST(PaintCli, SigkillAfterViewThreeLeavesAConsistentFolderAndResumeMatches) {
-  if (test::cgal_meshes_dir().empty()) GTEST_SKIP() << "libcgal-demo data missing (apt install libcgal-demo)";
+  TEXTURE_REQUIRE(!test::cgal_meshes_dir().empty(), "libcgal-demo data");
   const fs::path dir = test::temp_dir("paint_cli_sigkill");
   const std::string mesh = (test::cgal_meshes_dir() / "cow.off").string();
   const std::string views = "0,60,1.5;45,60,1.5;315,60,1.5;90,60,1.5;270,60,1.5";

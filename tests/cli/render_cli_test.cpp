@@ -59,7 +59,7 @@ TEST(RenderCli, ColourOfATexturedQuadHeadOn) {
 
 TEST(RenderCli, MaskDepthAndNormalOfACgalMesh) {
   const fs::path meshes = test::cgal_meshes_dir();
-  if (meshes.empty()) GTEST_SKIP() << "libcgal-demo data not installed";
+  TEXTURE_REQUIRE(!meshes.empty(), "libcgal-demo data");
   const fs::path dir = test::temp_dir("render_cli_cow");
   for (const char* what : {"mask", "depth", "normal"}) {
     const fs::path out = dir / (std::string(what) + ".png");

@@ -74,9 +74,15 @@ TEST(Attention, OwnBf16SoftmaxMatchesTheStockOne) {
     auto v = at::randn({s.B, s.Nk, s.heads * s.D}).to(at::kBFloat16);
     const double scale = 1.0 / std::sqrt(double(s.D));
     const auto exact = attention_reference(q.to(at::kDouble), k.to(at::kDouble), v.to(at::kDouble), s.heads, scale, false);
-    AttentionTiling own{128, 0, false}, stock{128, 0, true};
+    // One pass over all keys (key block >= Nk): the path where the row softmax applies.
+    AttentionTiling own{128, 100000, false}, stock{128, 100000, true};
+    const auto rows_before = own_softmax_rows();
     const auto a = attention_tiled(q, k, v, s.heads, scale, own);
+    const auto rows_own = own_softmax_rows();
     const auto b = attention_tiled(q, k, v, s.heads, scale, stock);
+    // The own kernel took every score row of the first call and none of the second.
+    EXPECT_EQ(rows_own - rows_before, s.B * s.heads * s.Nq);
+    EXPECT_EQ(own_softmax_rows(), rows_own);
     const double err_own = max_diff(a, exact), err_stock = max_diff(b, exact);
     EXPECT_LE(err_own, std::max(1.5 * err_stock, 0.02)) << "stock " << err_stock;
     EXPECT_LE(max_diff(a, b), 0.03);

@@ -31,7 +31,9 @@ void check_model(const std::string& name) {
     EXPECT_LE(max_abs_diff(out.hidden_states[i], c.tensor(key)), c.atol(key)) << key;
   }
   EXPECT_LE(max_abs_diff(out.pooler_output, c.tensor("pooler_output")), c.atol("pooler_output"));
-  EXPECT_TRUE(out.last_hidden_state.equal(model->forward(ids)));
+  // forward() is what painting calls: it keeps no hidden states, and must still match.
+  EXPECT_LE(max_abs_diff(model->forward(ids), c.tensor("last_hidden_state")), c.atol("last_hidden_state"));
+  EXPECT_TRUE(model->forward_all(ids, /*keep_hidden_states=*/false).hidden_states.empty());
 
   // float64: the reference's float64 twin to float64 rounding.
   auto model64 = load_clip_text(dir.string(), at::kDouble, at::kCPU);

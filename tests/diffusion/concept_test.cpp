@@ -10,7 +10,6 @@
 #include <functional>
 
 #include <ATen/ATen.h>
-#include <ATen/autocast_mode.h>
 #include <nlohmann/json.hpp>
 #include <torch/csrc/autograd/autograd.h>
 #include <torch/utils.h>
@@ -23,6 +22,7 @@
 #include "diffusion/runtime.h"
 #include "diffusion/tiny_model.h"
 #include "diffusion/tokenizer.h"
+#include "diffusion/torch_compat.h"
 #include "diffusion/unet.h"
 #include "io/safetensors.h"
 #include "support/test_support.h"
@@ -274,6 +274,9 @@ struct Grads {
   std::map<std::string, at::Tensor> params;
 };
 
+// Autocast covers the forward only and is off again before loss.backward(), as in the trainer:
+// a checkpointed recomputation then runs in bf16 only if checkpointing restores the forward's
+// autocast state itself.
 Grads unet_grads(UNet2DConditionModel& unet, bool checkpointing, bool bf16) {
   unet->train();
   unet->set_gradient_checkpointing(checkpointing);
@@ -282,31 +285,34 @@ Grads unet_grads(UNet2DConditionModel& unet, bool checkpointing, bool bf16) {
   auto sample = at::randn({1, 5, 16, 16}).requires_grad_(true);
   auto context = at::randn({1, 7, unet->config().cross_attention_dim}).requires_grad_(true);
   auto target = at::randn({1, 4, 16, 16});
-  if (bf16) {
-    at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
-    at::autocast::set_cpu_enabled(true);
+  at::Tensor loss;
+  {
+    AutocastScope autocast(c10::Device(c10::kCPU), bf16 ? at::kBFloat16 : at::kFloat);
+    loss = at::mse_loss(unet->forward(sample, at::tensor({321}, at::kLong), context).to(at::kFloat), target);
   }
-  auto loss = at::mse_loss(unet->forward(sample, at::tensor({321}, at::kLong), context).to(at::kFloat), target);
+  EXPECT_FALSE(autocast_enabled());
   loss.backward();
-  if (bf16) {
-    at::autocast::set_cpu_enabled(false);
-    at::autocast::clear_cache();
-  }
   Grads g{loss.detach(), sample.grad().clone(), context.grad().clone(), {}};
   for (const auto& p : unet->named_parameters()) g.params[p.key()] = p.value().grad().defined() ? p.value().grad().clone() : at::Tensor();
   return g;
 }
 
+float max_abs(const at::Tensor& t) { return t.abs().max().item<float>(); }
+
 TEST(GradientCheckpointing, UNetGradientsMatchPlainAutograd) {
   init_torch_runtime();
-  ensure_autocast_kernels();
   auto unet = random_unet(random_unet_config(ModelKind::Depth, false), at::kFloat, 2);
+  const auto before_plain = checkpoint_recomputation_count();
   const Grads plain = unet_grads(unet, false, false);
+  EXPECT_EQ(checkpoint_recomputation_count(), before_plain);  // plain autograd recomputes nothing
+  const auto before_ckpt = checkpoint_recomputation_count();
   const Grads ckpt = unet_grads(unet, true, false);
+  // Every down, mid and up block of the tiny UNet is recomputed once in the backward pass.
+  EXPECT_GE(checkpoint_recomputation_count() - before_ckpt, 3);
   EXPECT_TRUE(at::allclose(plain.loss, ckpt.loss, 1e-5, 0));  // the same forward values
   EXPECT_TRUE(at::allclose(plain.sample_grad, ckpt.sample_grad, 1e-4, 1e-6));
   EXPECT_TRUE(at::allclose(plain.context_grad, ckpt.context_grad, 1e-4, 1e-6));
-  EXPECT_GT(plain.context_grad.abs().max().item<float>(), 0.f);
+  EXPECT_GT(max_abs(plain.context_grad), 0.f);
   int compared = 0;
   for (const auto& [name, g] : plain.params) {
     ASSERT_TRUE(g.defined()) << name;
@@ -315,27 +321,61 @@ TEST(GradientCheckpointing, UNetGradientsMatchPlainAutograd) {
     ++compared;
   }
   EXPECT_GT(compared, 100);
-  // Under bf16 autocast the recomputation runs in bf16 too (its state is restored), so the
-  // checkpointed gradients equal the plain bf16 ones, not the fp32 ones.
+}
+
+TEST(GradientCheckpointing, RecomputationRunsUnderTheForwardsAutocast) {
+  init_torch_runtime();
+  auto unet = random_unet(random_unet_config(ModelKind::Depth, false), at::kFloat, 2);
+  const Grads plain32 = unet_grads(unet, false, false);
   const Grads plain16 = unet_grads(unet, false, true);
   const Grads ckpt16 = unet_grads(unet, true, true);
-  EXPECT_FALSE(at::equal(plain16.loss, plain.loss));  // autocast really changed the arithmetic
-  // bf16 rounding differs between the no-grad forward and the recomputation (autocast caches
-  // weight casts only with grad), so the match is to bf16 precision, relative to the scale.
-  const float scale = plain16.sample_grad.abs().max().item<float>();
-  const float diff16 = (plain16.sample_grad - ckpt16.sample_grad).abs().max().item<float>();
-  EXPECT_LT(diff16, 5e-2f * scale) << "bf16 checkpointed vs plain, relative " << diff16 / scale;
-  EXPECT_FALSE(at::autocast::is_cpu_enabled());
+  EXPECT_FALSE(at::equal(plain16.loss, plain32.loss));  // autocast really changed the arithmetic
+  // The checkpointed bf16 gradients follow the plain bf16 ones to bf16 precision (autocast
+  // caches weight casts only with grad, so the two forwards round differently).
+  const float scale = max_abs(plain16.sample_grad);
+  const float to_bf16 = max_abs(ckpt16.sample_grad - plain16.sample_grad);
+  EXPECT_LT(to_bf16, 5e-2f * scale) << "bf16 checkpointed vs plain bf16, relative " << to_bf16 / scale;
+  EXPECT_FALSE(autocast_enabled());
+}
+
+// The recomputation itself runs in bf16 although the backward pass runs with autocast off:
+// the dtype of a matrix product inside the checkpointed piece, forward and recomputation.
+TEST(GradientCheckpointing, RecomputationRestoresTheAutocastDtype) {
+  init_torch_runtime();
+  auto w = at::randn({8, 8}).requires_grad_(true);
+  std::vector<at::ScalarType> seen;
+  auto fn = [&](const std::vector<at::Tensor>& in) {
+    auto y = at::mm(in[0], w);
+    seen.push_back(y.scalar_type());
+    return std::vector<at::Tensor>{y.to(at::kFloat).sum()};
+  };
+  auto x = at::randn({4, 8}).requires_grad_(true);
+  at::Tensor loss;
+  {
+    AutocastScope autocast(c10::Device(c10::kCPU), at::kBFloat16);
+    loss = checkpointed(fn, {x})[0];
+  }
+  ASSERT_FALSE(autocast_enabled());
+  loss.backward();
+  ASSERT_EQ(seen.size(), 2u);  // the forward and the recomputation
+  EXPECT_EQ(seen[0], at::kBFloat16);
+  EXPECT_EQ(seen[1], at::kBFloat16);  // fp32 here would mean the autocast state was not restored
+  EXPECT_TRUE(w.grad().defined());
+  EXPECT_FALSE(autocast_enabled());
 }
 
 TEST(GradientCheckpointing, CheckpointedFunctionWithoutGradIsPlainCall) {
   auto x = at::randn({3}).requires_grad_(true);
   auto fn = [](const std::vector<at::Tensor>& in) { return std::vector<at::Tensor>{(in[0] * in[0]).sum()}; };
+  const auto recomputed_before = checkpoint_recomputation_count();
   const auto y = checkpointed(fn, {x})[0];
   torch::autograd::backward({y});
+  EXPECT_EQ(checkpoint_recomputation_count() - recomputed_before, 1);  // the backward recomputed fn
   EXPECT_TRUE(at::allclose(x.grad(), 2 * x.detach()));
   torch::NoGradGuard no_grad;
+  const auto before = checkpoint_recomputation_count();
   EXPECT_FALSE(checkpointed(fn, {x})[0].requires_grad());
+  EXPECT_EQ(checkpoint_recomputation_count(), before);
 }
 
 }  // namespace

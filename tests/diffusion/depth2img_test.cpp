@@ -90,8 +90,12 @@ TEST(Depth2Img, LoopHooksReplaceLatentsAndChooseTheUNet) {
   hooks.after_step = [&](std::int64_t i, std::int64_t t, const at::Tensor&, const at::Tensor&, const at::Tensor&) {
     seen.push_back(t);
   };
-  const auto plain = run_guided_loop(*sched, sched->timesteps(), start, embeds, 7.5, hooks);
-  EXPECT_EQ(seen, sched->timesteps());
+  const std::vector<std::int64_t> schedule = sched->timesteps();  // taken before the loop runs
+  ASSERT_EQ(schedule.size(), 3u);
+  const auto plain = run_guided_loop(*sched, schedule, start, embeds, 7.5, hooks);
+  // after_step ran once per step, in the schedule's (descending) order.
+  EXPECT_EQ(seen, schedule);
+  EXPECT_TRUE(seen.size() == 3 && seen[0] > seen[1] && seen[1] > seen[2]);
   // A hook that replaces the latents before each call changes the result (blending works).
   sched->set_timesteps(3);
   hooks.before_unet = [&](std::int64_t, std::int64_t, const at::Tensor& lat) { return lat * 0; };

@@ -41,9 +41,12 @@ TEST(Layers, ConvInferenceMatchesConv2dOnSmallAndLargeMaps) {
     torch::NoGradGuard no_grad;
     const auto ref = at::conv2d(x.to(at::kDouble), conv->weight.to(at::kDouble),
                                 c.bias ? conv->bias.to(at::kDouble) : at::Tensor(), {c.stride, c.stride}, {c.pad, c.pad});
+    const auto gemm_before = fast_path_counts().gemm_conv;
     const auto y = conv->forward(x);
     ASSERT_EQ(y.sizes(), ref.sizes());
     EXPECT_LE(max_diff(y, ref), 1e-5) << c.in << "->" << c.out << " k" << c.k << " s" << c.stride << " @" << c.size;
+    const bool small = c.batch * y.size(2) * y.size(3) <= 512;  // layers.cpp kGemmConvMaxPositions
+    EXPECT_EQ(fast_path_counts().gemm_conv - gemm_before, small ? 1 : 0) << "path taken @" << c.size;
   }
 }
 
@@ -52,13 +55,16 @@ TEST(Layers, ConvIsDifferentiableAndAgreesWithInference) {
   at::manual_seed(2);
   auto conv = random_conv(16, 8, 3, 1, 1, true);
   auto x = at::randn({2, 16, 8, 8}).requires_grad_(true);
+  const auto gemm_before = fast_path_counts().gemm_conv;
   auto y = conv->forward(x);  // grad mode: the stock op
+  EXPECT_EQ(fast_path_counts().gemm_conv, gemm_before);
   y.square().sum().backward();
   ASSERT_TRUE(x.grad().defined());
   ASSERT_TRUE(conv->weight.grad().defined());
   EXPECT_GT(conv->weight.grad().abs().sum().item<double>(), 0);
   torch::NoGradGuard no_grad;
   EXPECT_LE(max_diff(y.detach(), conv->forward(x.detach())), 1e-5);
+  EXPECT_EQ(fast_path_counts().gemm_conv - gemm_before, 1);  // no grad: the GEMM path (8x8, batch 2)
 }
 
 TEST(Layers, LinearInferenceMatchesLinear) {
@@ -69,7 +75,9 @@ TEST(Layers, LinearInferenceMatchesLinear) {
   init_random_weights(*lin, 3);
   auto x = at::randn({2, 77, 48});
   const auto ref = at::linear(x.to(at::kDouble), lin->weight.to(at::kDouble), lin->bias.to(at::kDouble));
+  const auto linear_before = fast_path_counts().inplace_bias_linear;
   const auto y = lin->forward(x);
+  EXPECT_EQ(fast_path_counts().inplace_bias_linear - linear_before, 1);
   ASSERT_EQ(y.sizes(), ref.sizes());
   EXPECT_LE(max_diff(y, ref), 1e-5);
   // bf16: within bf16 rounding of the float64 result (outputs are O(1)).
@@ -92,7 +100,9 @@ TEST(Layers, Bf16NormsAreCloserToFloat32ThanTheStockBf16Kernels) {
   const auto w = gn->weight.to(at::kDouble), b = gn->bias.to(at::kDouble);
   const auto ref = at::group_norm(x.to(at::kDouble), 4, w, b, 1e-5);
   const auto stock = at::group_norm(x, 4, gn->weight, gn->bias, 1e-5);
+  const auto norms_before = fast_path_counts().float32_norm;
   const auto y = gn->forward(x);
+  EXPECT_EQ(fast_path_counts().float32_norm - norms_before, 1);
   EXPECT_EQ(y.scalar_type(), at::kBFloat16);
   // One bf16 rounding of the float result: half an ulp of |y| <= ~8.
   EXPECT_LE(max_diff(y, ref), 0.02);
@@ -120,7 +130,9 @@ TEST(Layers, GroupNormSiluIsDifferentiable) {
     gn->bias.zero_();
   }
   auto x = at::randn({1, 8, 4, 4}).requires_grad_(true);
+  const auto norms_before = fast_path_counts().float32_norm;
   auto y = gn->forward_silu(x);
+  EXPECT_EQ(fast_path_counts().float32_norm, norms_before);  // autograd: the stock ops
   const auto ref = at::silu(at::group_norm(x, 2, gn->weight, gn->bias, 1e-5));
   EXPECT_LE(max_diff(y.detach(), ref.detach()), 1e-6);
   y.sum().backward();

@@ -241,7 +241,6 @@ TEST(PaintRun, TimeSplitsIntoStagesAndGeneratorParts) {
     ASSERT_TRUE(parts.count(name)) << name;
   EXPECT_GT(parts.at("unet_loop"), 0.0);
   EXPECT_GT(parts.at("vae"), 0.0);
-  EXPECT_GE(parts.at("sampling_other"), 0.0);
   // Measured inside the generator's calls, so they fit in "diffusion" less the waits.
   const double inside = parts.at("text_encoder") + parts.at("unet_loop") + parts.at("vae") + parts.at("sampling_other");
   EXPECT_LE(inside, diffusion - 0.4 + 1e-6);

@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 
 TEST(CameraCheck, CowMaskMatchesTheIndependentCheckerAtThreeViews) {
   const fs::path meshes = test::cgal_meshes_dir();
-  if (meshes.empty()) GTEST_SKIP() << "libcgal-demo data not installed";
+  TEXTURE_REQUIRE(!meshes.empty(), "libcgal-demo data");
   const fs::path cow = meshes / "cow.off";
   const fs::path checker = test::shared_dir() / "tools" / "camera_check.py";
   ASSERT_TRUE(fs::exists(checker)) << checker;

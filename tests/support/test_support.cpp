@@ -89,4 +89,14 @@ fs::path cgal_meshes_dir() {
   return result;
 }
 
+bool running_in_ci() {
+  const char* ci = std::getenv("CI");
+  return ci != nullptr && std::string(ci) == "true";
+}
+
+bool gltf_validator_available() {
+  return std::system("command -v node >/dev/null 2>&1") == 0 &&
+         fs::exists(source_dir() / ".tools" / "node_modules" / "gltf-validator" / "package.json");
+}
+
 }  // namespace texture::test

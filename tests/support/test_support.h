@@ -26,4 +26,20 @@ std::string shell_quote(const std::string& s);
 // directory and returns data/meshes, or an empty path when the package is missing.
 std::filesystem::path cgal_meshes_dir();
 
+// CI=true in the environment (.ci/run under CI). There every tool and data package that
+// scripts/install-deps.sh installs must be present, so TEXTURE_REQUIRE fails instead of skipping.
+bool running_in_ci();
+// node and the Khronos glTF validator (scripts/install-deps.sh puts it in .tools/).
+bool gltf_validator_available();
+
 }  // namespace texture::test
+
+// At the top of a test: without `available`, skip on a developer's machine (saying what is
+// missing) and fail under CI, so a test never passes by quietly checking nothing there.
+#define TEXTURE_REQUIRE(available, what)                                                                  \
+  do {                                                                                                    \
+    if (!(available)) {                                                                                   \
+      if (::texture::test::running_in_ci()) FAIL() << (what) << " is missing, and CI=true requires it";   \
+      GTEST_SKIP() << (what) << " is missing (scripts/install-deps.sh installs it)";                      \
+    }                                                                                                     \
+  } while (0)

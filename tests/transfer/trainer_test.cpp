@@ -7,7 +7,6 @@
 #include <filesystem>
 
 #include <ATen/ATen.h>
-#include <ATen/autocast_mode.h>
 #include <torch/utils.h>
 
 #include "core/error.h"
@@ -15,6 +14,7 @@
 #include "diffusion/concept.h"
 #include "diffusion/model_folder.h"
 #include "diffusion/tokenizer.h"
+#include "diffusion/torch_compat.h"
 #include "diffusion/unet.h"
 #include "pipeline/pipeline_fixtures.h"
 #include "transfer/trainer.h"
@@ -162,12 +162,21 @@ TEST(ConceptTrainer, Bf16AutocastTrainsWithFp32MasterWeights) {
   o.dtype = "bf16";
   o.gradient_checkpointing = true;
   ConceptTrainer trainer(fast_training_config(), o);
-  const float fp32_free = trainer.step(examples[0], 0);
-  EXPECT_TRUE(std::isfinite(fp32_free));
+  const float bf16_loss = trainer.step(examples[0], 0);
   EXPECT_TRUE(std::isfinite(trainer.step(examples[1], 1)));
   for (const auto& p : trainer.unet().parameters()) ASSERT_EQ(p.scalar_type(), at::kFloat);
   EXPECT_EQ(trainer.text_encoder().token_embedding().scalar_type(), at::kFloat);
-  EXPECT_FALSE(at::autocast::is_cpu_enabled());  // restored after the step
+  EXPECT_FALSE(diffusion::autocast_enabled());  // restored after the step
+  // The same first step in fp32 (same seed, same model, same example): bf16 arithmetic gives a
+  // loss that differs from it, but only by bf16 rounding. If --dtype were ignored, the two
+  // losses would be equal.
+  auto o32 = options_for(test::temp_dir("trainer_bf16_ref") / "concept");
+  o32.gradient_checkpointing = true;
+  ConceptTrainer reference(fast_training_config(), o32);
+  const float fp32_loss = reference.step(examples[0], 0);
+  ASSERT_TRUE(std::isfinite(bf16_loss));
+  EXPECT_NE(bf16_loss, fp32_loss);
+  EXPECT_NEAR(bf16_loss, fp32_loss, 5e-2f * std::abs(fp32_loss)) << "bf16 " << bf16_loss << " vs fp32 " << fp32_loss;
 }
 
 TEST(ConceptTrainer, BadInputsAreErrors) {

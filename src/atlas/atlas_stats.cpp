@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <map>
 #include <numeric>
 
 #include "atlas/lscm.h"
@@ -68,27 +67,36 @@ UnwrapStats measure_atlas(const Mesh& mesh, int resolution) {
   // Charts: faces joined through shared UV edges (any two faces using the same UV edge).
   std::vector<int> parent(nf);
   std::iota(parent.begin(), parent.end(), 0);
-  std::map<std::pair<int, int>, int> edge_owner;
+  // UV edges as sorted (edge key, face) records: each face joins the first face of its edge
+  // (a sort instead of a tree keeps millions of faces fast and memory flat).
+  std::vector<std::pair<std::uint64_t, int>> edges;
+  edges.reserve(3 * static_cast<size_t>(nf));
   for (int f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) {
-      const int a = mesh.uv_faces[f][k], b = mesh.uv_faces[f][(k + 1) % 3];
-      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      const auto [it, inserted] = edge_owner.emplace(key, f);
-      if (!inserted) {
-        const int ra = find_root(parent, f), rb = find_root(parent, it->second);
-        if (ra != rb) parent[ra] = rb;
-      }
+      const std::uint64_t a = mesh.uv_faces[f][k], b = mesh.uv_faces[f][(k + 1) % 3];
+      edges.emplace_back((std::min(a, b) << 32) | std::max(a, b), f);
     }
-  std::map<int, std::pair<long, long>> orientation;  // root -> (positive, negative)
+  std::sort(edges.begin(), edges.end());
+  for (size_t i = 0, first = 0; i < edges.size(); ++i) {
+    if (edges[i].first != edges[first].first) first = i;
+    const int ra = find_root(parent, edges[i].second), rb = find_root(parent, edges[first].second);
+    if (ra != rb) parent[ra] = rb;
+  }
+  std::vector<std::pair<long, long>> orientation(nf, {0, 0});  // per root: (positive, negative)
+  std::vector<char> is_root(nf, 0);
   for (int f = 0; f < nf; ++f) {
     const int r = find_root(parent, f);
+    is_root[r] = 1;
     auto& o = orientation[r];
     if (!nondeg(f)) continue;
     if (signed_a2[f] > 0) ++o.first;
     if (signed_a2[f] < 0) ++o.second;
   }
-  s.charts = static_cast<int>(orientation.size());
-  for (const auto& [root, o] : orientation) s.flipped_faces += static_cast<int>(std::min(o.first, o.second));
+  for (int f = 0; f < nf; ++f)
+    if (is_root[f]) {
+      ++s.charts;
+      s.flipped_faces += static_cast<int>(std::min(orientation[f].first, orientation[f].second));
+    }
 
   // Sander's L2 stretch, total UV area normalised to the total 3D area.
   double sum3 = 0, sum2 = 0;

@@ -82,6 +82,22 @@ Surface build_surface(const Mesh& mesh) {
   return s;
 }
 
+LocalIndex::LocalIndex(const Surface& surface, const std::vector<int>& faces) : faces_(faces) {
+  static thread_local std::vector<int> slots;
+  static thread_local bool in_use = false;
+  if (in_use) fail("unwrap: LocalIndex is not reentrant");
+  in_use = true;
+  if (slots.size() < surface.normals.size()) slots.assign(surface.normals.size(), -1);
+  slots_ = &slots;
+  for (size_t i = 0; i < faces.size(); ++i) slots[faces[i]] = static_cast<int>(i);
+  in_use_ = &in_use;
+}
+
+LocalIndex::~LocalIndex() {
+  for (int f : faces_) (*slots_)[f] = -1;
+  *in_use_ = false;
+}
+
 namespace {
 
 struct Candidate {
@@ -203,11 +219,9 @@ Eigen::Vector3d centroid(const Surface& s, int f) {
 
 }  // namespace
 
-std::vector<int> split_in_two(const Surface& surface, const std::vector<int>& faces) {
+std::vector<int> split_in_two(const Surface& surface, const std::vector<int>& faces, SplitSeeds seeds) {
   const int n = static_cast<int>(faces.size());
-  std::unordered_map<int, int> local;
-  local.reserve(2 * static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) local.emplace(faces[i], i);
+  const LocalIndex local(surface, faces);
   std::vector<Eigen::Vector3d> centre(n);
   for (int i = 0; i < n; ++i) centre[i] = centroid(surface, faces[i]);
   // Multi-source Dijkstra over face adjacency inside the subset; label = nearest source.
@@ -229,11 +243,8 @@ std::vector<int> split_in_two(const Surface& surface, const std::vector<int>& fa
       if (d > dist[i]) continue;
       if (d > far) far = d, *farthest = i;
       for (int k = 0; k < 3; ++k) {
-        const int g = surface.neighbor[faces[i]][k];
-        if (g < 0) continue;
-        const auto it = local.find(g);
-        if (it == local.end()) continue;
-        const int j = it->second;
+        const int j = local(surface.neighbor[faces[i]][k]);
+        if (j < 0) continue;
         const double nd = d + (centre[j] - centre[i]).norm();
         if (nd < dist[j]) {
           dist[j] = nd;
@@ -245,8 +256,20 @@ std::vector<int> split_in_two(const Surface& surface, const std::vector<int>& fa
   };
   std::vector<int> label;
   int a = 0, b = 0;
-  grow({0}, &label, &a);
-  grow({a}, &label, &b);
+  if (seeds == SplitSeeds::extent) {
+    // The two faces farthest apart along the longest side of the centroids' bounding box.
+    Eigen::Vector3d lo = centre[0], hi = centre[0];
+    for (const auto& c : centre) lo = lo.cwiseMin(c), hi = hi.cwiseMax(c);
+    int axis = 0;
+    (hi - lo).maxCoeff(&axis);
+    for (int i = 1; i < n; ++i) {
+      if (centre[i][axis] < centre[a][axis]) a = i;
+      if (centre[i][axis] > centre[b][axis]) b = i;
+    }
+  } else {
+    grow({0}, &label, &a);
+    grow({a}, &label, &b);
+  }
   if (a == b) {  // a single face, or nothing reachable: hand back "all one part"
     std::vector<int> out(n, 0);
     return out;

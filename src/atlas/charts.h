@@ -32,6 +32,24 @@ struct Surface {
 
 Surface build_surface(const Mesh& mesh);
 
+// The position of each face of a subset within the subset (-1 for faces outside it), in a
+// per-thread array over all faces of the surface: O(1) look-ups without a hash map, and the
+// array is cleared (only the subset's entries) when the index goes out of scope. One per
+// thread at a time.
+class LocalIndex {
+ public:
+  LocalIndex(const Surface& surface, const std::vector<int>& faces);
+  ~LocalIndex();
+  LocalIndex(const LocalIndex&) = delete;
+  LocalIndex& operator=(const LocalIndex&) = delete;
+  int operator()(int face) const { return face < 0 ? -1 : (*slots_)[face]; }
+
+ private:
+  const std::vector<int>& faces_;
+  std::vector<int>* slots_;
+  bool* in_use_;
+};
+
 // Groups `faces` (usable faces of `surface`) into charts. Faces join a chart across manifold
 // edges only, and only while their normal is within `max_angle_rad` of the chart's
 // area-weighted mean normal, and never so that a border vertex of the chart gathers 2 pi of
@@ -44,6 +62,12 @@ std::vector<int> grow_charts(const Surface& surface, const std::vector<int>& fac
 // shortest paths over face centroids) and a simultaneous shortest-path growth from both, so
 // every face goes to its nearer seed. Returns 0/1 per entry of `faces` (2 for faces that no
 // seed reaches, when `faces` is not connected). Deterministic.
-std::vector<int> split_in_two(const Surface& surface, const std::vector<int>& faces);
+// With SplitSeeds::extent the seeds are the two faces farthest apart along the longest side
+// of the faces' bounding box instead (one shortest-path growth rather than three: cutting a
+// chart of a dense scan down to size, where the halves need to be compact, not exactly
+// balanced).
+enum class SplitSeeds { geodesic, extent };
+std::vector<int> split_in_two(const Surface& surface, const std::vector<int>& faces,
+                              SplitSeeds seeds = SplitSeeds::geodesic);
 
 }  // namespace texture::atlas

@@ -40,13 +40,35 @@ int find_root(std::vector<int>& parent, int i) {
   return i;
 }
 
+// Runs fn(i) for i in [0, count) on `threads` threads; each call must write only its own
+// slots, so the result does not depend on the thread count or scheduling. The first exception
+// is rethrown once every thread has stopped.
+template <typename Fn>
+void parallel_each(int count, int threads, const Fn& fn) {
+  threads = std::max(1, std::min(threads, count));
+  std::atomic<int> next{0};
+  std::vector<std::exception_ptr> errors(threads);
+  auto work = [&](int worker) {
+    try {
+      for (int i; (i = next.fetch_add(1)) < count;) fn(i);
+    } catch (...) {
+      errors[worker] = std::current_exception();
+      next = count;  // the others stop after their current item
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+  work(0);
+  for (auto& t : pool) t.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
 // The chart as its own mesh: corners are merged only across edges the chart's faces share,
 // so non-manifold vertices and vertices where the chart touches itself are split.
 ChartMesh chart_mesh(const Surface& surface, const std::vector<int>& faces, std::vector<Eigen::Vector3i>* tris) {
   const int n = static_cast<int>(faces.size());
-  std::unordered_map<int, int> local;
-  local.reserve(2 * static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) local.emplace(faces[i], i);
+  atlas::LocalIndex local(surface, faces);
   std::vector<int> parent(3 * static_cast<size_t>(n));
   std::iota(parent.begin(), parent.end(), 0);
   auto unite = [&](int a, int b) {
@@ -55,11 +77,9 @@ ChartMesh chart_mesh(const Surface& surface, const std::vector<int>& faces, std:
   };
   for (int i = 0; i < n; ++i)
     for (int k = 0; k < 3; ++k) {
-      const int g = surface.neighbor[faces[i]][k];
-      if (g < 0) continue;
-      const auto it = local.find(g);
-      if (it == local.end()) continue;
-      const int j = it->second, l = surface.neighbor_edge[faces[i]][k];
+      const int j = local(surface.neighbor[faces[i]][k]);
+      if (j < 0) continue;
+      const int l = surface.neighbor_edge[faces[i]][k];
       // Edge k of i runs v_k -> v_k+1; edge l of j runs the other way.
       unite(3 * i + k, 3 * j + (l + 1) % 3);
       unite(3 * i + (k + 1) % 3, 3 * j + l);
@@ -131,6 +151,24 @@ void flatten_or_split(const Surface& surface, const std::vector<int>& faces, con
     if (!part.empty()) flatten_or_split(surface, part, options, out);
 }
 
+// Cuts a chart of more than `max_faces` faces into compact halves until every piece is small
+// enough (flatten_or_split then treats each piece as a chart of its own).
+void cut_to_size(const Surface& surface, std::vector<int> faces, int max_faces, std::vector<std::vector<int>>* out) {
+  if (static_cast<int>(faces.size()) <= max_faces) {
+    out->push_back(std::move(faces));
+    return;
+  }
+  const std::vector<int> label = atlas::split_in_two(surface, faces, atlas::SplitSeeds::extent);
+  std::vector<int> parts[3];
+  for (size_t i = 0; i < faces.size(); ++i) parts[label[i]].push_back(faces[i]);
+  if (parts[0].size() == faces.size()) {  // one face, or no two seeds: leave it to flatten_or_split
+    out->push_back(std::move(faces));
+    return;
+  }
+  for (auto& part : parts)
+    if (!part.empty()) cut_to_size(surface, std::move(part), max_faces, out);
+}
+
 // Region growing leaves slivers (a face or two that no chart could take because of the
 // normal cone or the fan rule). Each becomes part of the neighbouring chart it shares most
 // edges with; flatten_or_split then checks the bigger chart like any other.
@@ -175,6 +213,7 @@ void check_options(const UnwrapOptions& o) {
   if (!(o.max_chart_curvature > 0)) fail("unwrap: max_chart_curvature must be positive");
   if (!(o.max_chart_stretch >= 1)) fail("unwrap: max_chart_stretch must be at least 1");
   if (o.threads < 0) fail("unwrap: threads must not be negative");
+  if (o.max_chart_faces < 1) fail("unwrap: max_chart_faces must be positive");
 }
 
 }  // namespace
@@ -201,27 +240,34 @@ UnwrapStats unwrap(Mesh& mesh, const UnwrapOptions& options) {
                 initial.end());
   count = static_cast<int>(initial.size());
 
-  // Charts flatten independently; each worker writes only its own slots, so the result does
-  // not depend on the thread count or scheduling.
-  std::vector<std::vector<FlatChart>> flat(count);
+  // Charts are cut to size and flattened independently, each worker writing only its own
+  // slots. Big charts go first, so that the last one to finish is a small one.
   int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
-  threads = std::max(1, std::min(threads, count));
-  std::atomic<int> next{0};
-  std::vector<std::exception_ptr> errors(threads);
-  auto work = [&](int worker) {
-    try {
-      for (int c; (c = next.fetch_add(1)) < count;) flatten_or_split(surface, initial[c], options, &flat[c]);
-    } catch (...) {
-      errors[worker] = std::current_exception();
-      next = count;  // the others stop after their current chart
-    }
+  auto largest_first = [](const std::vector<std::vector<int>>& lists) {
+    std::vector<int> order(lists.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return lists[a].size() > lists[b].size(); });
+    return order;
   };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-  work(0);
-  for (auto& t : pool) t.join();
-  for (auto& e : errors)
-    if (e) std::rethrow_exception(e);
+  std::vector<std::vector<std::vector<int>>> cut(count);
+  {
+    const std::vector<int> order = largest_first(initial);
+    parallel_each(count, threads, [&](int i) {
+      const int c = order[i];
+      cut_to_size(surface, std::move(initial[c]), options.max_chart_faces, &cut[c]);
+    });
+  }
+  std::vector<std::vector<int>> pieces;
+  for (auto& list : cut)
+    for (auto& piece : list) pieces.push_back(std::move(piece));
+  std::vector<std::vector<FlatChart>> flat(pieces.size());
+  {
+    const std::vector<int> order = largest_first(pieces);
+    parallel_each(static_cast<int>(pieces.size()), threads, [&](int i) {
+      const int c = order[i];
+      flatten_or_split(surface, pieces[c], options, &flat[c]);
+    });
+  }
 
   std::vector<FlatChart> charts;
   for (auto& list : flat)

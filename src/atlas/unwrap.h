@@ -26,6 +26,11 @@ struct UnwrapOptions {
   double max_chart_curvature = 5.2;
   // Charts of fewer faces left by region growing join their neighbour (see unwrap.cpp).
   int min_chart_faces = 8;
+  // Charts of more faces are cut in compact halves (charts.h split_in_two) before they are
+  // flattened. LSCM's sparse factorisation grows faster than linearly with the chart (fill-in
+  // of a planar mesh), so without a bound one chart of a dense scan costs more than the rest of
+  // the unwrap; with it the unwrap time grows linearly with the face count (docs/ATLAS.md).
+  int max_chart_faces = 20000;
   int threads = 0;  // 0 = std::thread::hardware_concurrency()
 };
 

@@ -72,6 +72,13 @@ target_compile_definitions(texture_core PUBLIC TEXTURE_VERSION="${PROJECT_VERSIO
 texture_module(image DEPS texture_core texture_stb)
 texture_module(geometry DEPS texture_image Eigen3::Eigen texture_spectra)
 texture_module(io DEPS texture_geometry texture_image texture_stb assimp::assimp ZLIB::ZLIB)
+# Debian's assimp decodes Draco-compressed glTF with libdraco; the pre-check decodes it with the
+# same library to compare with the accessors (without it, Draco files are refused).
+find_package(draco QUIET)
+if(draco_FOUND)
+  target_link_libraries(texture_io PRIVATE draco::draco)
+  target_compile_definitions(texture_io PRIVATE TEXTURE_HAVE_DRACO)
+endif()
 texture_module(atlas DEPS texture_geometry)
 texture_module(render DEPS texture_geometry texture_image)
 # paint: trimap, crop, projection. libtorch only for the reference's Adam projection path.

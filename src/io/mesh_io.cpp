@@ -5,6 +5,7 @@
 #include <iterator>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <unordered_map>
@@ -138,21 +139,26 @@ struct SceneFlattener {
   std::unordered_map<FloatKey<3>, int, FloatKeyHash<3>> position_ids;
   std::unordered_map<FloatKey<2>, int, FloatKeyHash<2>> uv_ids;
   std::vector<Eigen::Vector3f> normal_sums;
-  int depth_guard = 0;
 
   SceneFlattener(const aiScene& s, const std::string& p) : scene(s), path(p) {}
 
-  void visit(const aiNode& node, const aiMatrix4x4& parent) {
-    if (++depth_guard > 100000) fail_file(path, "scene graph is too deep");
-    const aiMatrix4x4 transform = parent * node.mTransformation;
-    aiMatrix3x3 normal_matrix(transform);
-    normal_matrix.Inverse().Transpose();
-    for (unsigned i = 0; i < node.mNumMeshes; ++i) {
-      if (node.mMeshes[i] >= scene.mNumMeshes) fail_file(path, "scene node refers to a missing mesh");
-      add(*scene.mMeshes[node.mMeshes[i]], transform, normal_matrix);
+  // Depth first with an explicit stack (children in file order): a deep chain of nodes must
+  // not exhaust the call stack.
+  void visit(const aiNode& root, const aiMatrix4x4& root_parent) {
+    std::vector<std::pair<const aiNode*, aiMatrix4x4>> stack = {{&root, root_parent}};
+    while (!stack.empty()) {
+      const auto [node, parent] = stack.back();
+      stack.pop_back();
+      const aiMatrix4x4 transform = parent * node->mTransformation;
+      aiMatrix3x3 normal_matrix(transform);
+      normal_matrix.Inverse().Transpose();
+      for (unsigned i = 0; i < node->mNumMeshes; ++i) {
+        if (node->mMeshes[i] >= scene.mNumMeshes) fail_file(path, "scene node refers to a missing mesh");
+        add(*scene.mMeshes[node->mMeshes[i]], transform, normal_matrix);
+      }
+      for (unsigned c = node->mNumChildren; c-- > 0;)
+        if (node->mChildren[c]) stack.emplace_back(node->mChildren[c], transform);
     }
-    for (unsigned c = 0; c < node.mNumChildren; ++c)
-      if (node.mChildren[c]) visit(*node.mChildren[c], transform);
   }
 
   void add(const aiMesh& m, const aiMatrix4x4& transform, const aiMatrix3x3& normal_matrix) {
@@ -259,7 +265,11 @@ Mesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   if (std::find(std::begin(known), std::end(known), ext) == std::end(known))
     fail_file(path, "unsupported mesh format '" + ext + "' (supported: " + supported_mesh_extensions() + ")");
   const std::vector<std::uint8_t> bytes = read_file_bytes(path);
-  prevalidate_mesh_file(path, ext, bytes);
+  MeshCheckOptions check;
+  check.allow_external_files = options.allow_external_files;
+  MeshNotes notes;
+  prevalidate_mesh_file(path, ext, bytes, check, &notes);
+  for (const std::string& note : notes) std::fprintf(stderr, "note: %s\n", note.c_str());
 
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);

@@ -1,6 +1,7 @@
 #include "io/mesh_validate.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -8,12 +9,17 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <set>
 #include <string_view>
 
 #include <nlohmann/json.hpp>
+#ifdef TEXTURE_HAVE_DRACO
+#include <draco/compression/decode.h>
+#endif
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "io/gltf1_layout.h"
 
 namespace fs = std::filesystem;
 
@@ -146,7 +152,8 @@ void prevalidate_obj(const std::string& path, const Bytes& bytes) {
             fail_file(path, at_line(reader.number()) + "'" + std::string(part) + "' is not an index");
           ObjIndexKind& kind = kinds[k];
           if (index == 0) fail_file(path, at_line(reader.number()) + std::string(kind.name) + " index 0 (OBJ indices start at 1)");
-          if (index < 0 && -index > kind.count)
+          // Compared as `index < -count`: negating the index itself overflows for INT64_MIN.
+          if (index < 0 && index < -kind.count)
             fail_file(path, at_line(reader.number()) + std::string(kind.name) + " index " + std::to_string(index) +
                                 " points before the first " + kind.name);
           if (index > kind.max_positive) {
@@ -325,13 +332,15 @@ class PlyValues {
 
 }  // namespace
 
-void prevalidate_ply(const std::string& path, const Bytes& bytes) {
+void prevalidate_ply(const std::string& path, const Bytes& bytes, MeshNotes* notes) {
   LineReader reader(bytes);
   std::string_view line;
   if (!reader.next(line) || split(line).empty() || split(line)[0] != "ply") fail_file(path, "not a PLY file (no 'ply' magic)");
   PlyFormat format = PlyFormat::Ascii;
   bool have_format = false, ended = false;
   std::vector<PlyElement> elements;
+  size_t ignored_lines = 0;
+  std::string first_ignored;
   while (reader.next(line)) {
     if (reader.number() > 10000) fail_file(path, "PLY header is too long");
     const auto t = split(line);
@@ -368,9 +377,22 @@ void prevalidate_ply(const std::string& path, const Bytes& bytes) {
       }
       if (!ok) fail_file(path, at_line(reader.number()) + "bad property line");
       elements.back().properties.push_back(p);
-    } else {
+    } else if (!elements.empty()) {
+      // Among the properties assimp misreads the element (found by trying): refused there.
       fail_file(path, at_line(reader.number()) + "unknown PLY header keyword '" + std::string(t[0]) + "'");
+    } else {
+      // Old exporters write free text without `comment` before the elements ("Created by
+      // Blender 2.49 ..."); assimp skips such lines, so they are ignored here too (and said so).
+      if (ignored_lines++ == 0) {
+        std::string_view shown = line.substr(0, 60);
+        while (!shown.empty() && is_space(shown.back())) shown.remove_suffix(1);
+        first_ignored = at_line(reader.number()) + "'" + std::string(shown) + "'";
+      }
     }
+  }
+  if (ignored_lines > 0 && notes) {
+    notes->push_back(path + ": ignored " + std::to_string(ignored_lines) + " unrecognised PLY header line" +
+                     (ignored_lines == 1 ? "" : "s") + " (" + first_ignored + ")");
   }
   if (!ended) fail_file(path, "truncated: the PLY header has no end_header");
   if (!have_format) fail_file(path, "PLY header has no format line");
@@ -499,24 +521,73 @@ void check_json_depth(const std::string& path, const std::string& text) {
   }
 }
 
+// glTF URIs are percent-encoded; assimp may decode them, so containment is judged on both.
+std::string percent_decoded(const std::string& uri) {
+  auto hex = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+  };
+  std::string out;
+  for (size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] == '%' && i + 2 < uri.size() && hex(uri[i + 1]) >= 0 && hex(uri[i + 2]) >= 0) {
+      out.push_back(static_cast<char>(hex(uri[i + 1]) * 16 + hex(uri[i + 2])));
+      i += 2;
+    } else {
+      out.push_back(uri[i]);
+    }
+  }
+  return out;
+}
+
+bool is_inside(const fs::path& dir, const fs::path& file) {
+  auto d = dir.begin();
+  auto f = file.begin();
+  for (; d != dir.end(); ++d, ++f) {
+    if (d->empty() && std::next(d) == dir.end()) break;  // a trailing separator
+    if (f == file.end() || *d != *f) return false;
+  }
+  return true;
+}
+
+// The file an external glTF URI names, refused (one line) when it would read outside the
+// model's folder: an absolute path, a `file:` URI, `..` or a link that leads out. A hostile
+// file could otherwise read any file on the machine into memory (and into an exported atlas).
+fs::path external_gltf_file(const std::string& path, const std::string& base_dir, const std::string& uri,
+                            const std::string& what, const MeshCheckOptions& options) {
+  const fs::path file = fs::path(base_dir) / uri;
+  if (options.allow_external_files) return file;
+  const std::string hint = " (pass --allow-external-files to read it anyway)";
+  for (std::string u : {uri, percent_decoded(uri)}) {
+    std::replace(u.begin(), u.end(), '\\', '/');
+    std::string lower = u.substr(0, 5);
+    std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
+    if (lower == "file:") fail_file(path, what + " is a file: URI '" + uri + "'" + hint);
+    const bool drive = u.size() >= 2 && std::isalpha(static_cast<unsigned char>(u[0])) && u[1] == ':';
+    if (u.empty() || u[0] == '/' || drive) fail_file(path, what + " names an absolute path '" + uri + "'" + hint);
+    const fs::path base = base_dir.empty() ? fs::path(".") : fs::path(base_dir);
+    std::error_code dir_ec, target_ec;
+    const fs::path dir = fs::weakly_canonical(base, dir_ec);
+    const fs::path target = fs::weakly_canonical(base / u, target_ec);
+    if (dir_ec || target_ec || !is_inside(dir, target))
+      fail_file(path, what + " '" + uri + "' is outside the model's folder" + hint);
+  }
+  return file;
+}
+
 class GltfChecker {
  public:
-  GltfChecker(const std::string& path, const nlohmann::json& root, const std::string& base_dir, const Bytes* bin)
-      : path_(path), root_(root), base_dir_(base_dir), bin_(bin) {}
+  // `root` is glTF 2.0, or 1.0 translated to the 2.0 layout (`from_gltf1`).
+  GltfChecker(const std::string& path, const nlohmann::json& root, const std::string& base_dir, const Bytes* bin,
+              const MeshCheckOptions& options, MeshNotes* notes, bool from_gltf1)
+      : path_(path), root_(root), base_dir_(base_dir), bin_(bin), options_(options), notes_(notes),
+        from_gltf1_(from_gltf1) {}
 
   void run() {
     if (!root_.is_object()) fail_file(path_, "glTF JSON is not an object");
-    const auto* asset = member("asset", root_);
-    const auto* version = asset ? member("version", *asset) : nullptr;
-    if (!version || !version->is_string() || version->get<std::string>().rfind("2", 0) != 0)
-      fail_file(path_, "not a glTF 2.0 file (asset.version must be \"2.x\")");
-    if (const auto* required = member("extensionsRequired", root_)) {
-      for (const auto& e : array(*required, "extensionsRequired")) {
-        const std::string name = e.is_string() ? e.get<std::string>() : "?";
-        if (name != "KHR_texture_transform" && name != "KHR_materials_unlit")
-          fail_file(path_, "required glTF extension " + name + " is not supported");
-      }
-    }
+    check_required_extensions();
+    find_draco_accessors();
     check_buffers();
     check_buffer_views();
     check_accessors();
@@ -571,6 +642,55 @@ class GltfChecker {
   }
   static std::string name(const char* kind, size_t i) { return std::string(kind) + "[" + std::to_string(i) + "]"; }
 
+  // Assimp ignores extensionsRequired altogether. Those that only concern shading are read
+  // safely (the geometry is right) and are ignored with a note; Draco is decoded by assimp and
+  // checked here; any other (EXT_meshopt_compression, KHR_mesh_quantization, ...) changes what
+  // the buffers mean, so assimp would read wrong geometry: refused.
+  void check_required_extensions() {
+    const auto* required = member("extensionsRequired", root_);
+    if (!required) return;
+    std::vector<std::string> ignored;
+    for (const auto& e : array(*required, "extensionsRequired")) {
+      const std::string name = e.is_string() ? e.get<std::string>() : "?";
+      const bool shading = name.rfind("KHR_materials_", 0) == 0 || name == "KHR_techniques_webgl" ||
+                           name == "KHR_technique_webgl" || name == "KHR_texture_transform" ||
+                           name == "KHR_lights_punctual";
+      if (shading) ignored.push_back(name);
+      else if (name != "KHR_draco_mesh_compression")  // decoded by assimp, checked in check_draco
+        fail_file(path_, "required glTF extension " + name + " is not supported (it changes the geometry or textures)");
+    }
+    if (!ignored.empty() && notes_) {
+      std::string list;
+      for (const auto& n : ignored) list += (list.empty() ? "" : ", ") + n;
+      notes_->push_back(path_ + ": ignored required glTF extension" + (ignored.size() > 1 ? "s " : " ") + list +
+                        " (shading only: the base colour is used)");
+    }
+  }
+
+  static const nlohmann::json* draco_extension(const nlohmann::json& prim) {
+    if (!prim.is_object()) return nullptr;
+    auto ext = prim.find("extensions");
+    if (ext == prim.end() || !ext->is_object()) return nullptr;
+    auto d = ext->find("KHR_draco_mesh_compression");
+    return d == ext->end() ? nullptr : &*d;
+  }
+
+  // Accessors of Draco-compressed primitives carry no bufferView: assimp fills them by decoding.
+  void find_draco_accessors() {
+    for (size_t i = 0; i < count("meshes"); ++i) {
+      const auto* prims = member("primitives", item("meshes", i));
+      if (!prims || !prims->is_array()) continue;
+      for (const auto& prim : *prims) {
+        if (!draco_extension(prim)) continue;
+        if (const auto* attributes = member("attributes", prim); attributes && attributes->is_object())
+          for (const auto& a : *attributes)
+            if (a.is_number_unsigned()) decoded_accessors_.insert(a.get<std::uint64_t>());
+        if (const auto* ind = member("indices", prim); ind && ind->is_number_unsigned())
+          decoded_accessors_.insert(ind->get<std::uint64_t>());
+      }
+    }
+  }
+
   void check_buffers() {
     for (size_t i = 0; i < count("buffers"); ++i) {
       const auto& b = item("buffers", i);
@@ -580,7 +700,7 @@ class GltfChecker {
       const auto* uri = member("uri", b);
       std::uint64_t available = 0;
       if (!uri) {
-        if (!bin_ || i != 0) fail_file(path_, what + " has no uri and there is no GLB binary chunk");
+        if (!bin_ || (i != 0 && !from_gltf1_)) fail_file(path_, what + " has no uri and there is no GLB binary chunk");
         available = bin_->size();
       } else {
         if (!uri->is_string()) fail_file(path_, what + ".uri is not a string");
@@ -591,10 +711,11 @@ class GltfChecker {
             fail_file(path_, what + " has a data URI that is not base64");
           available = (u.size() - comma - 1) / 4 * 3;  // an upper bound is enough here
         } else {
-          const fs::path file = fs::path(base_dir_) / u;
+          const fs::path file = external_gltf_file(path_, base_dir_, u, what, options_);
           std::error_code ec;
           if (!fs::is_regular_file(file, ec)) fail_file(path_, what + " refers to a missing file " + file.string());
           available = fs::file_size(file, ec);
+          if (ec) fail_file(path_, what + ": cannot read the size of " + file.string() + ": " + ec.message());
         }
       }
       if (length > available)
@@ -612,7 +733,8 @@ class GltfChecker {
       const std::uint64_t offset = uint(v, "byteOffset", 0, what);
       const std::uint64_t length = uint(v, "byteLength", 0, what, true);
       const std::uint64_t stride = uint(v, "byteStride", 0, what);
-      if (member("byteStride", v) && (stride < 4 || stride > 252))
+      // glTF 1.0 keeps strides on accessors (any 0..255); they arrive here on views of their own.
+      if (member("byteStride", v) && !from_gltf1_ && (stride < 4 || stride > 252))
         fail_file(path_, what + ".byteStride must be in 4..252");
       if (offset > buffer_lengths_[buffer] || length > buffer_lengths_[buffer] - offset)
         fail_file(path_, what + " reads past the end of its buffer");
@@ -686,7 +808,7 @@ class GltfChecker {
         const View& v = views_[acc.view];
         acc.stride = v.stride ? v.stride : acc.element_size;
         check_range(acc.view, acc.offset, acc.count, acc.element_size, acc.stride, what);
-      } else if (!member("sparse", a)) {
+      } else if (!member("sparse", a) && !decoded_accessors_.count(i)) {
         fail_file(path_, what + " has neither a bufferView nor sparse data");
       }
       if (const auto* sparse = member("sparse", a)) {
@@ -726,6 +848,8 @@ class GltfChecker {
       const bool has_view = index(im, "bufferView", "bufferViews", name("images", i), view);
       const auto* uri = member("uri", im);
       if (!has_view && (!uri || !uri->is_string())) fail_file(path_, name("images", i) + " has neither uri nor bufferView");
+      if (uri && uri->is_string() && uri->get<std::string>().rfind("data:", 0) != 0)
+        external_gltf_file(path_, base_dir_, uri->get<std::string>(), name("images", i), options_);
       // assimp 5.2 takes the file extension of an embedded image from what follows the '/'
       // of its mimeType without checking there is one (a read of address 1: found by the
       // fuzzer). The spec requires mimeType with a bufferView, and it names an image type.
@@ -788,7 +912,7 @@ class GltfChecker {
     } else {
       const std::string u = uri->get<std::string>();
       if (u.rfind("data:", 0) == 0) data = decode_base64(u.substr(u.find(',') + 1), name("buffers", i));
-      else data = read_file_bytes(fs::path(base_dir_) / u);
+      else data = read_file_bytes(external_gltf_file(path_, base_dir_, u, name("buffers", i), options_));
     }
     return loaded_.emplace(i, std::move(data)).first->second;
   }
@@ -857,14 +981,62 @@ class GltfChecker {
           const Accessor& acc = accessors_[ind];
           if (acc.type != "SCALAR" || (acc.component_type != 5121 && acc.component_type != 5123 && acc.component_type != 5125))
             fail_file(path_, what + ".indices must be an unsigned integer SCALAR accessor");
-          if (!acc.has_view) fail_file(path_, what + ".indices has no bufferView");
+          if (!acc.has_view && !draco_extension(prim)) fail_file(path_, what + ".indices has no bufferView");
           if (mode == 4 && acc.count % 3 != 0) fail_file(path_, what + ".indices count is not a multiple of 3");
           check_index_values(acc, vertices, what + ".indices");
+        } else if (draco_extension(prim)) {
+          // Without indices assimp reads a Draco primitive's faces wrongly (one triangle).
+          fail_file(path_, what + " is Draco-compressed without indices");
         } else if (mode == 4 && vertices % 3 != 0) {
           fail_file(path_, what + ": POSITION count is not a multiple of 3");
         }
+        if (const auto* draco = draco_extension(prim)) check_draco(*draco, prim, what);
       }
     }
+  }
+
+  // A Draco primitive: assimp decodes its bufferView and fills the accessors from it, trusting
+  // their counts and types. The data is decoded here with the same library and compared, so a
+  // mismatch (assimp would silently drop faces or misread attributes) is an error.
+  void check_draco(const nlohmann::json& draco, const nlohmann::json& prim, const std::string& prim_what) {
+    const std::string what = prim_what + ".extensions.KHR_draco_mesh_compression";
+    size_t view = 0;
+    index(draco, "bufferView", "bufferViews", what, view, true);
+    const auto* ids = member("attributes", draco);
+    if (!ids || !ids->is_object()) fail_file(path_, what + " has no attributes");
+    const auto* attributes = member("attributes", prim);
+    for (auto it = ids->begin(); it != ids->end(); ++it) {
+      if (!it.value().is_number_unsigned()) fail_file(path_, what + ".attributes." + it.key() + " is not a Draco attribute id");
+      if (!member(it.key().c_str(), *attributes))
+        fail_file(path_, what + ".attributes." + it.key() + " has no accessor in the primitive's attributes");
+    }
+#ifdef TEXTURE_HAVE_DRACO
+    const View& v = views_[view];
+    const Bytes& data = buffer_bytes(v.buffer);
+    if (v.offset + v.length > data.size()) fail_file(path_, what + " reads past the end of its buffer");
+    draco::DecoderBuffer buffer;
+    buffer.Init(reinterpret_cast<const char*>(data.data() + v.offset), v.length);
+    draco::Decoder decoder;
+    auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+    if (!decoded.ok()) fail_file(path_, what + ": cannot decode the Draco data: " + decoded.status().error_msg_string());
+    const draco::Mesh& mesh = *decoded.value();
+    const Accessor& indices = accessors_[static_cast<size_t>(member("indices", prim)->get<std::uint64_t>())];
+    if (indices.count != 3ull * mesh.num_faces())
+      fail_file(path_, what + ": the indices accessor has " + std::to_string(indices.count) + " elements but the Draco data " +
+                           std::to_string(3ull * mesh.num_faces()));
+    for (auto it = ids->begin(); it != ids->end(); ++it) {
+      const draco::PointAttribute* decoded_attribute = mesh.GetAttributeByUniqueId(it.value().get<std::uint32_t>());
+      if (!decoded_attribute) fail_file(path_, what + ".attributes." + it.key() + " names a Draco attribute the data lacks");
+      const Accessor& acc = accessors_[static_cast<size_t>(member(it.key().c_str(), *attributes)->get<std::uint64_t>())];
+      if (acc.count != mesh.num_points() ||
+          static_cast<std::uint64_t>(decoded_attribute->num_components()) != type_components(acc.type))
+        fail_file(path_, what + ".attributes." + it.key() + ": the accessor (" + std::to_string(acc.count) + " " + acc.type +
+                             ") does not match the Draco data (" + std::to_string(mesh.num_points()) + " x " +
+                             std::to_string(decoded_attribute->num_components()) + ")");
+    }
+#else
+    fail_file(path_, what + ": this build cannot check Draco data (rebuild with libdraco-dev installed)");
+#endif
   }
 
   void check_nodes_scenes() {
@@ -889,11 +1061,24 @@ class GltfChecker {
           for (const auto& v : array(*t, what + "." + key))
             if (!v.is_number() || !std::isfinite(v.get<double>())) fail_file(path_, what + "." + key + " is not finite");
     }
-    // With one parent each, a cycle is a walk up that never reaches a root.
+    // With one parent each, a cycle is a walk up that never reaches a root; the depth of a node
+    // is one more than its parent's, found by walking up to the first node of known depth.
+    std::vector<std::uint64_t> depth(n, 0);  // 0: not known yet
+    std::vector<size_t> chain;
     for (size_t i = 0; i < n; ++i) {
-      size_t steps = 0;
-      for (int p = parent[i]; p != -1; p = parent[p])
-        if (++steps > n) fail_file(path_, "the node hierarchy has a cycle through " + name("nodes", i));
+      chain.clear();
+      size_t at = i;
+      while (depth[at] == 0) {
+        chain.push_back(at);
+        if (chain.size() > n) fail_file(path_, "the node hierarchy has a cycle through " + name("nodes", i));
+        if (parent[at] == -1) break;
+        at = static_cast<size_t>(parent[at]);
+      }
+      std::uint64_t d = depth[at] == 0 ? 0 : depth[at];
+      for (auto c = chain.rbegin(); c != chain.rend(); ++c) depth[*c] = ++d;
+      if (depth[i] > kMaxGltfNodeDepth)
+        fail_file(path_, "the node hierarchy is too deep (more than " +
+                             std::to_string(kMaxGltfNodeDepth) + " levels)");
     }
     for (size_t s = 0; s < count("scenes"); ++s)
       if (const auto* nodes = member("nodes", item("scenes", s)))
@@ -935,6 +1120,10 @@ class GltfChecker {
   const nlohmann::json& root_;
   std::string base_dir_;
   const Bytes* bin_;
+  MeshCheckOptions options_;
+  MeshNotes* notes_;
+  bool from_gltf1_;
+  std::set<std::uint64_t> decoded_accessors_;
   std::vector<std::uint64_t> buffer_lengths_;
   std::vector<View> views_;
   std::vector<Accessor> accessors_;
@@ -943,17 +1132,57 @@ class GltfChecker {
 
 }  // namespace
 
-void prevalidate_gltf_json(const std::string& path, const std::string& json_text, const std::string& base_dir,
-                           const Bytes* bin) {
+namespace {
+
+// `glb_body`: the JSON came from a GLB version 1, whose body is the buffer "binary_glTF".
+void check_gltf_text(const std::string& path, const std::string& json_text, const std::string& base_dir, const Bytes* bin,
+                     const MeshCheckOptions& options, MeshNotes* notes, bool glb_body) {
   check_json_depth(path, json_text);
   const nlohmann::json root = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
   if (root.is_discarded()) fail_file(path, "invalid glTF JSON");
-  GltfChecker(path, root, base_dir, bin).run();
+  if (!root.is_object()) fail_file(path, "glTF JSON is not an object");
+  const auto asset = root.find("asset");
+  const nlohmann::json* version =
+      asset != root.end() && asset->is_object() && asset->contains("version") ? &(*asset)["version"] : nullptr;
+  const std::string v = version && version->is_string() ? version->get<std::string>() : "";
+  if (v.rfind("2", 0) == 0 && !glb_body) {
+    GltfChecker(path, root, base_dir, bin, options, notes, false).run();
+  } else if (v.rfind("1", 0) == 0) {
+    const nlohmann::json as2 = gltf1_in_gltf2_layout(path, root, glb_body);
+    GltfChecker(path, as2, base_dir, glb_body ? bin : nullptr, options, notes, true).run();
+    if (notes && (root.contains("techniques") || root.contains("shaders") || root.contains("programs")))
+      notes->push_back(path + ": ignored the glTF 1.0 techniques and shaders (the diffuse colour or texture is used)");
+  } else {
+    fail_file(path, glb_body ? "GLB version 1 holds a glTF " + (v.empty() ? std::string("?") : v) + " document, not 1.0"
+                             : "not a glTF 1.0 or 2.0 file (asset.version must be \"2.x\" or \"1.x\")");
+  }
 }
 
-void prevalidate_glb(const std::string& path, const Bytes& bytes) {
+// GLB version 1 (KHR_binary_glTF): magic, version, length, then the JSON length and format
+// (0: JSON) and the body, which is the buffer "binary_glTF".
+void prevalidate_glb1(const std::string& path, const Bytes& bytes, const MeshCheckOptions& options, MeshNotes* notes) {
+  if (bytes.size() < 20) fail_file(path, "truncated: too short for a GLB version 1 header");
+  const std::uint64_t length = read_u32(bytes, 8), content = read_u32(bytes, 12);
+  if (length > bytes.size())
+    fail_file(path, "truncated: GLB header length " + std::to_string(length) + " exceeds the file size " + std::to_string(bytes.size()));
+  if (read_u32(bytes, 16) != 0) fail_file(path, "GLB version 1 content is not JSON (format " + std::to_string(read_u32(bytes, 16)) + ")");
+  if (length < 20 || content > length - 20) fail_file(path, "GLB version 1 JSON length " + std::to_string(content) + " runs past the end of the file");
+  const std::string json(reinterpret_cast<const char*>(bytes.data()) + 20, content);
+  const Bytes body(bytes.begin() + 20 + static_cast<std::ptrdiff_t>(content), bytes.begin() + static_cast<std::ptrdiff_t>(length));
+  check_gltf_text(path, json, fs::path(path).parent_path().string(), &body, options, notes, true);
+}
+
+}  // namespace
+
+void prevalidate_gltf_json(const std::string& path, const std::string& json_text, const std::string& base_dir,
+                           const Bytes* bin, const MeshCheckOptions& options, MeshNotes* notes) {
+  check_gltf_text(path, json_text, base_dir, bin, options, notes, false);
+}
+
+void prevalidate_glb(const std::string& path, const Bytes& bytes, const MeshCheckOptions& options, MeshNotes* notes) {
   if (bytes.size() < 12) fail_file(path, "truncated: too short for a GLB header");
   if (read_u32(bytes, 0) != 0x46546C67u) fail_file(path, "not a GLB file (bad magic)");
+  if (read_u32(bytes, 4) == 1) return prevalidate_glb1(path, bytes, options, notes);
   if (read_u32(bytes, 4) != 2) fail_file(path, "unsupported GLB version " + std::to_string(read_u32(bytes, 4)));
   const std::uint64_t length = read_u32(bytes, 8);
   if (length > bytes.size())
@@ -981,18 +1210,20 @@ void prevalidate_glb(const std::string& path, const Bytes& bytes) {
     at += 8 + chunk;
   }
   if (!have_json) fail_file(path, "GLB has no JSON chunk");
-  prevalidate_gltf_json(path, json, fs::path(path).parent_path().string(), have_bin ? &bin : nullptr);
+  prevalidate_gltf_json(path, json, fs::path(path).parent_path().string(), have_bin ? &bin : nullptr, options, notes);
 }
 
-void prevalidate_mesh_file(const std::string& path, const std::string& ext, const Bytes& bytes) {
+void prevalidate_mesh_file(const std::string& path, const std::string& ext, const Bytes& bytes,
+                           const MeshCheckOptions& options, MeshNotes* notes) {
   if (bytes.empty()) fail_file(path, "empty file");
   if (ext == ".obj") prevalidate_obj(path, bytes);
   else if (ext == ".off") prevalidate_off(path, bytes);
-  else if (ext == ".ply") prevalidate_ply(path, bytes);
+  else if (ext == ".ply") prevalidate_ply(path, bytes, notes);
   else if (ext == ".stl") prevalidate_stl(path, bytes);
-  else if (ext == ".glb") prevalidate_glb(path, bytes);
+  else if (ext == ".glb") prevalidate_glb(path, bytes, options, notes);
   else if (ext == ".gltf")
-    prevalidate_gltf_json(path, std::string(bytes.begin(), bytes.end()), fs::path(path).parent_path().string(), nullptr);
+    prevalidate_gltf_json(path, std::string(bytes.begin(), bytes.end()), fs::path(path).parent_path().string(), nullptr,
+                          options, notes);
   else fail_file(path, "unsupported mesh format '" + ext + "'");
 }
 

@@ -13,17 +13,36 @@ namespace texture {
 // Element counts above this are refused outright: indices are stored as int32.
 constexpr std::uint64_t kMaxMeshElements = 1ull << 28;
 
+// What a pre-check may trust. External glTF files (buffers, images) are refused when they are
+// absolute, `file:` URIs or resolve (links followed) outside the model's folder, unless
+// `allow_external_files` (trusted local use).
+struct MeshCheckOptions {
+  bool allow_external_files = false;
+};
+
+// What a pre-check accepted but will not use (unknown PLY header lines, shading-only glTF
+// extensions), one line each, "PATH: ignored ...": the caller says it, the check stays quiet.
+using MeshNotes = std::vector<std::string>;
+
+// Deeper glTF node chains are refused: assimp builds its node tree recursively (a 100,000-deep
+// chain overflows its stack).
+constexpr std::uint64_t kMaxGltfNodeDepth = 4096;
+
 // `ext` is the lower-case extension with its dot (".obj", ".glb", ...). Throws Error.
-void prevalidate_mesh_file(const std::string& path, const std::string& ext,
-                           const std::vector<std::uint8_t>& bytes);
+void prevalidate_mesh_file(const std::string& path, const std::string& ext, const std::vector<std::uint8_t>& bytes,
+                           const MeshCheckOptions& options = {}, MeshNotes* notes = nullptr);
 
 void prevalidate_obj(const std::string& path, const std::vector<std::uint8_t>& bytes);
 void prevalidate_off(const std::string& path, const std::vector<std::uint8_t>& bytes);
-void prevalidate_ply(const std::string& path, const std::vector<std::uint8_t>& bytes);
+void prevalidate_ply(const std::string& path, const std::vector<std::uint8_t>& bytes, MeshNotes* notes = nullptr);
 void prevalidate_stl(const std::string& path, const std::vector<std::uint8_t>& bytes);
-void prevalidate_glb(const std::string& path, const std::vector<std::uint8_t>& bytes);
-// `base_dir` resolves external buffer URIs; `bin` is the GLB BIN chunk (null for .gltf).
-void prevalidate_gltf_json(const std::string& path, const std::string& json_text,
-                           const std::string& base_dir, const std::vector<std::uint8_t>* bin);
+// GLB version 2, and version 1 (glTF 1.0 with KHR_binary_glTF).
+void prevalidate_glb(const std::string& path, const std::vector<std::uint8_t>& bytes,
+                     const MeshCheckOptions& options = {}, MeshNotes* notes = nullptr);
+// glTF 2.0, and 1.0 (checked in the 2.0 layout it is translated to). `base_dir` resolves
+// external buffer URIs; `bin` is the GLB BIN chunk (null for .gltf).
+void prevalidate_gltf_json(const std::string& path, const std::string& json_text, const std::string& base_dir,
+                           const std::vector<std::uint8_t>* bin, const MeshCheckOptions& options = {},
+                           MeshNotes* notes = nullptr);
 
 }  // namespace texture

@@ -168,7 +168,7 @@ std::vector<BadInput> cases() {
          j["buffers"][0]["uri"] = "nowhere.bin";
          return file(d, "a.gltf", j.dump());
        }},
-      {"gltf_version_1", "2.0", [](auto d) { return file(d, "v.gltf", R"({"asset": {"version": "1.0"}})"); }},
+      {"gltf_version_3", "2.0", [](auto d) { return file(d, "v.gltf", R"({"asset": {"version": "3.0"}})"); }},
       {"gltf_bad_reference", "missing", [](auto d) {
          return file(d, "r.glb", test::edit_glb(good_glb(d), [](nlohmann::json& j) { j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 77; }));
        }},

@@ -8,6 +8,7 @@
 #include <system_error>
 #include <unistd.h>
 
+#include "core/disk_sync.h"
 #include "core/error.h"
 
 namespace fs = std::filesystem;
@@ -54,6 +55,9 @@ void write_atomically(const fs::path& path, const std::function<void(const fs::p
                                  "." + std::to_string(counter++));
   try {
     write(tmp);
+    // The data must be on disk before the rename makes it the file: otherwise a power cut can
+    // leave the new name pointing at an empty or partial file in place of the good old one.
+    sync_to_disk(tmp);
   } catch (...) {
     fs::remove(tmp, ec);
     throw;
@@ -63,6 +67,7 @@ void write_atomically(const fs::path& path, const std::function<void(const fs::p
     fs::remove(tmp, ec);
     fail_file(path.string(), "cannot write: " + ec.message());
   }
+  sync_to_disk(parent);  // the rename itself is an entry of the folder
 }
 
 void write_file_atomically(const fs::path& path, const void* data, std::size_t size) {

@@ -22,7 +22,8 @@ std::string read_file_text(const std::filesystem::path& path);
 
 // Writes `path` by calling `write(tmp)` on a temporary sibling and renaming it over `path`
 // only when `write` returns normally. On an exception the temporary is removed and the old
-// file (if any) stays untouched.
+// file (if any) stays untouched. The temporary is flushed to disk before the rename and the
+// folder after it (core/disk_sync.h), so the write also survives a power cut.
 void write_atomically(const std::filesystem::path& path,
                       const std::function<void(const std::filesystem::path& tmp)>& write);
 void write_file_atomically(const std::filesystem::path& path, const void* data, std::size_t size);

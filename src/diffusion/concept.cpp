@@ -8,6 +8,7 @@
 
 #include <ATen/ATen.h>
 
+#include "core/disk_sync.h"
 #include "core/error.h"
 #include "core/file_util.h"
 #include "diffusion/clip_text.h"
@@ -212,6 +213,8 @@ void save_concept(const std::string& dir, const ConceptManifest& manifest, const
   if (extra) extra(staging.string());
   write_text_atomically(staging / kManifestName, manifest.to_json().dump(2) + "\n");
 
+  // Everything staged is on disk before the swap, and the swap itself after it (power cuts).
+  sync_tree_to_disk(staging);
   // Swap: the old folder moves aside, the new one takes its name, the old one goes.
   const fs::path old = target.string() + ".old-" + suffix;
   fs::remove_all(old, ec);
@@ -221,6 +224,7 @@ void save_concept(const std::string& dir, const ConceptManifest& manifest, const
   }
   fs::rename(staging, target, ec);
   if (ec) fail_file(dir, "cannot move the new concept into place: " + ec.message());
+  sync_to_disk(target.parent_path().empty() ? fs::path(".") : target.parent_path());
   fs::remove_all(old, ec);
 }
 

@@ -198,9 +198,10 @@ bool is_control_to_remove(char32_t c) {
          c == 0xFEFF || (c >= 0xFFF9 && c <= 0xFFFC) || (c >= 0xE0000 && c <= 0xE007F);
 }
 
-std::u32string ftfy_basic(const std::u32string& input) {
-  std::u32string s = fix_mojibake(input);
-  if (s.find(U'<') == std::u32string::npos) s = unescape_html(s, /*python_rules=*/false);
+// One round of ftfy's fixes, in its order: HTML entities, encoding, characters, NFC.
+std::u32string ftfy_round(const std::u32string& input, bool unescape) {
+  std::u32string s = unescape ? unescape_html(input, /*python_rules=*/false) : input;
+  s = fix_mojibake(s);
   std::u32string out;
   for (char32_t c : s) {
     if (is_control_to_remove(c)) continue;
@@ -231,6 +232,20 @@ std::u32string ftfy_basic(const std::u32string& input) {
   std::string utf8;
   normalized.toUTF8String(utf8);
   return to_u32(utf8);
+}
+
+// ftfy.fix_text: whether to unescape is decided once, on the text as given (not when it holds a
+// literal '<'), then the fixes repeat until the text stops changing, so a multiply escaped
+// entity ("&amp;amp;") decodes fully.
+std::u32string ftfy_basic(const std::u32string& input) {
+  const bool unescape = input.find(U'<') == std::u32string::npos;
+  std::u32string s = input;
+  for (int round = 0; round < 64; ++round) {  // a bound only: real text settles in two or three rounds
+    std::u32string next = ftfy_round(s, unescape);
+    if (next == s) break;
+    s = std::move(next);
+  }
+  return s;
 }
 
 std::u32string whitespace_clean(const std::u32string& s) {

@@ -138,3 +138,21 @@ TEST(ClipTokenizer, BadVocabularyFilesAreErrors) {
 
 }  // namespace
 }  // namespace texture::diffusion
+
+namespace texture::diffusion {
+namespace {
+
+// ftfy.fix_text repeats its fixes until the text stops changing (entities are unescaped each
+// round unless the text held a literal '<'); OpenAI's basic_clean then applies
+// html.unescape(html.unescape(.)). A multiply escaped entity therefore decodes fully.
+TEST(ClipCleanText, MultiplyEscapedEntitiesDecodeAsFtfyAndBasicClean) {
+  EXPECT_EQ(clip_clean_text("&amp;amp;", /*openai_unescape=*/false), "&");        // fix_text alone (transformers)
+  EXPECT_EQ(clip_clean_text("&amp;amp;amp;amp;", /*openai_unescape=*/true), "&");  // more than basic_clean's two
+  EXPECT_EQ(clip_clean_text("a &amp;lt;b&amp;gt; c", false), "a <b> c");
+  // With a literal '<' ftfy leaves entities alone; basic_clean still unescapes twice.
+  EXPECT_EQ(clip_clean_text("<b>&amp;amp;</b>", false), "<b>&amp;amp;</b>");
+  EXPECT_EQ(clip_clean_text("<b>&amp;amp;amp;</b>", true), "<b>&amp;</b>");
+}
+
+}  // namespace
+}  // namespace texture::diffusion

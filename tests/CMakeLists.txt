@@ -44,6 +44,7 @@ file(GLOB cli_test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*_
 if(cli_test_sources)
   add_executable(texture_cli_tests ${cli_test_sources})
   target_link_libraries(texture_cli_tests PRIVATE texture_transfer texture_test_support GTest::gtest_main)
+  target_sources(texture_cli_tests PRIVATE "${CMAKE_SOURCE_DIR}/src/cli/error_print.cpp")  # one_line_error
   add_dependencies(texture_cli_tests texture)
   gtest_discover_tests(texture_cli_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS cli ENVIRONMENT "${TEXTURE_TEST_ENV}")
 endif()

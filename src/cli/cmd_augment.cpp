@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "cli/mesh_flags.h"
 #include "cli/registry.h"
 #include "core/method_config.h"
 #include "geometry/augment.h"
@@ -20,6 +21,7 @@ namespace {
 struct AugmentArgs {
   std::string mesh, out, up = "y", kind = "both", config;
   std::uint64_t seed = 0;
+  bool allow_external_files = false;
 };
 
 const char* axis_name(int axis) { return axis == 0 ? "x" : axis == 1 ? "y" : "z"; }
@@ -28,6 +30,7 @@ void augment(const AugmentArgs& args) {
   const MethodConfig config = args.config.empty() ? MethodConfig() : load_method_config(args.config);
   MeshLoadOptions options;
   options.up = args.up;
+  options.allow_external_files = args.allow_external_files;
   Mesh mesh = load_mesh(args.mesh, options);
   // The frame `texture learn` renders in: normalised, Y-up (the output stays in it).
   normalize_mesh(mesh, config.geometry.normalize_scale, config.geometry.normalize_y_shift);
@@ -75,6 +78,7 @@ void setup_augment(CLI::App& app) {
                   "spectral, axis, both (spectral then axis; default), or random (each with the "
                   "training probability, transfer.augment_probability)")
       ->check(CLI::IsMember({"spectral", "axis", "both", "random"}));
+  add_allow_external_files(*cmd, args->allow_external_files);
   cmd->add_option("--up", args->up, "Up axis of the input: y (default) or z (rotated to Y-up)")
       ->check(CLI::IsMember({"y", "z"}));
   cmd->add_option("--config", args->config, "Method config JSON (transfer and geometry sections)");

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 
+#include "cli/mesh_flags.h"
 #include "cli/registry.h"
 #include "core/method_config.h"
 #include "io/glb_export.h"
@@ -14,11 +15,13 @@ namespace {
 struct ConvertArgs {
   std::string in, out, up = "y";
   bool normalized = false;
+  bool allow_external_files = false;
 };
 
 void convert(const ConvertArgs& args) {
   MeshLoadOptions options;
   options.up = args.up;
+  options.allow_external_files = args.allow_external_files;
   Mesh mesh = load_mesh(args.in, options);
   if (args.normalized) {
     const GeometryConfig g = MethodConfig().geometry;
@@ -34,6 +37,7 @@ void setup_convert(CLI::App& app) {
   auto* cmd = app.add_subcommand("convert", "Convert a mesh: OUT's extension picks .obj (+ .mtl + _texture.png) or .glb");
   cmd->add_option("IN", args->in, std::string("Input mesh (") + supported_mesh_extensions() + ")")->required();
   cmd->add_option("OUT", args->out, "Output mesh (.obj or .glb)")->required();
+  add_allow_external_files(*cmd, args->allow_external_files);
   cmd->add_option("--up", args->up, "Up axis of the input: y (default) or z (rotated to Y-up)")
       ->check(CLI::IsMember({"y", "z"}));
   cmd->add_flag("--normalized", args->normalized,

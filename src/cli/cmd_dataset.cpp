@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/mesh_flags.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/file_util.h"
@@ -36,6 +37,7 @@ struct DatasetArgs {
   std::string mesh, out, up = "y", config;
   int images_per_direction = 0;  // 0 = transfer.dataset_images_per_direction
   std::uint64_t seed = 0;
+  bool allow_external_files = false;
 };
 
 // Contact sheet layout: the first few samples of each direction, as small thumbnails.
@@ -97,6 +99,7 @@ void run_dataset(const DatasetArgs& args) {
   const MethodConfig config = args.config.empty() ? MethodConfig() : load_method_config(args.config);
   MeshLoadOptions load;
   load.up = args.up;
+  load.allow_external_files = args.allow_external_files;
   TexturedMesh source = load_textured_mesh(args.mesh, load);
   const std::size_t vertices = source.mesh.positions.size();
   DatasetOptions options;
@@ -164,6 +167,7 @@ void setup_dataset(CLI::App& app) {
       ->check(CLI::Range(1, 1000000));
   cmd->add_option("--seed", args->seed, "Random seed (the same seed gives the same data set as `texture learn`)");
   cmd->add_option("--config", args->config, "Method config JSON / YAML (transfer, camera, crop, geometry sections)");
+  add_allow_external_files(*cmd, args->allow_external_files);
   cmd->add_option("--up", args->up, "Up axis of the file: y (default) or z (rotated to Y-up)")
       ->check(CLI::IsMember({"y", "z"}));
   cmd->callback([args] { run_dataset(*args); });

@@ -56,7 +56,7 @@ void run(const EditOptions& e) {
     std::printf("edit: %s does not differ from %s: nothing to edit\n", e.scribble.c_str(), e.texture.c_str());
     return;
   }
-  const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false}, run.config, UvPolicy::require);
+  const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false, o.allow_external_files}, run.config, UvPolicy::require);
   DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
   if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());
 

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/mesh_flags.h"
 #include "cli/registry.h"
 #include "geometry/topology.h"
 #include "io/mesh_io.h"
@@ -16,11 +17,13 @@ struct InfoArgs {
   std::string mesh;
   bool json = false;
   std::string up = "y";
+  bool allow_external_files = false;
 };
 
 void print_info(const InfoArgs& args) {
   MeshLoadOptions options;
   options.up = args.up;
+  options.allow_external_files = args.allow_external_files;
   const Mesh mesh = load_mesh(args.mesh, options);
   const MeshStats s = compute_mesh_stats(mesh);
   if (args.json) {
@@ -66,6 +69,7 @@ void setup_info(CLI::App& app) {
   auto* cmd = app.add_subcommand("info", "Show a mesh's counts, bounding box, topology and attributes");
   cmd->add_option("MESH", args->mesh, std::string("Mesh file (") + supported_mesh_extensions() + ")")->required();
   cmd->add_flag("--json", args->json, "Print JSON instead of text");
+  add_allow_external_files(*cmd, args->allow_external_files);
   cmd->add_option("--up", args->up, "Up axis of the file: y (default) or z (rotated to Y-up)")
       ->check(CLI::IsMember({"y", "z"}));
   cmd->callback([args] { print_info(*args); });

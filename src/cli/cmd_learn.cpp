@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 
+#include "cli/mesh_flags.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -25,7 +26,7 @@ struct LearnArgs {
   std::optional<int> images_per_direction, image_size;
   long long seed = 0;
   long long checkpoint_every = 500;
-  bool resume = false, gradient_checkpointing = false, quiet = false;
+  bool resume = false, gradient_checkpointing = false, quiet = false, allow_external_files = false;
   int threads = 0;
 };
 
@@ -42,7 +43,7 @@ void run(const LearnArgs& a) {
   if (steps < 0) fail("--steps must be non-negative");
 
   // The mesh first: an untextured mesh fails before seconds of model loading.
-  TexturedMesh source = load_textured_mesh(a.mesh, MeshLoadOptions{a.up, true});
+  TexturedMesh source = load_textured_mesh(a.mesh, MeshLoadOptions{a.up, true, a.allow_external_files});
   TrainerOptions t;
   t.depth_model = a.depth_model;
   t.concept_dir = a.out;
@@ -104,6 +105,7 @@ void setup(CLI::App& app) {
   cmd->add_flag("--gradient-checkpointing", a->gradient_checkpointing,
                 "Recompute UNet block activations in the backward pass (less memory, ~1 more forward)");
   cmd->add_option("--config", a->config_file, "Config file (JSON or YAML) with MethodConfig keys");
+  add_allow_external_files(*cmd, a->allow_external_files);
   cmd->add_option("--up", a->up, "Up axis of the input mesh: y | z")->check(CLI::IsMember({"y", "z"}));
   cmd->add_option("--threads", a->threads, "Intra-op threads (0 = all cores)");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress output");

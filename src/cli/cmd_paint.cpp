@@ -35,7 +35,7 @@ void print_outcome(const PaintOutcome& outcome, const DiffusionViewGenerator& ge
 void run(const PaintCliOptions& o) {
   install_interrupt_handler();
   const RunFolder run = resolve_run_folder(o, "paint");
-  const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false}, run.config,
+  const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false, o.allow_external_files}, run.config,
                                          o.unwrap ? UvPolicy::unwrap : UvPolicy::keep_or_unwrap);
   DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
   if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "atlas/unwrap.h"
+#include "cli/mesh_flags.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/method_config.h"
@@ -32,6 +33,7 @@ struct ProjectArgs {
   std::string solver;
   int texture_size = 0;  // 0 = atlas.texture_size of the config
   std::string up = "y";
+  bool allow_external_files = false;
   std::string config;
   bool json = false;
 };
@@ -60,6 +62,7 @@ void run_project(const ProjectArgs& args) {
   const auto t0 = SteadyClock::now();
   MeshLoadOptions options;
   options.up = args.up;
+  options.allow_external_files = args.allow_external_files;
   options.load_textures = false;
   Mesh mesh = load_mesh(args.mesh, options);
   bool unwrapped = false;
@@ -117,6 +120,7 @@ void setup_project(CLI::App& app) {
   cmd->add_option("--solver", args->solver, "direct (default: normal equations + CG) | adam (the reference)")
       ->check(CLI::IsMember({"direct", "adam"}));
   cmd->add_option("--texture-size", args->texture_size, "Atlas side in texels, a power of two (default 1024)");
+  add_allow_external_files(*cmd, args->allow_external_files);
   cmd->add_option("--up", args->up, "Up axis of the file: y (default) or z")->check(CLI::IsMember({"y", "z"}));
   cmd->add_option("--config", args->config, "Method config JSON");
   cmd->add_flag("--json", args->json, "Print one JSON line instead of text");

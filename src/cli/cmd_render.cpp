@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 
+#include "cli/mesh_flags.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/method_config.h"
@@ -29,6 +30,7 @@ struct RenderArgs {
   int size = 0;  // 0 = camera.render_size of the config
   std::string what = "color";
   std::string up = "y";
+  bool allow_external_files = false;
   std::string background = "1,1,1";
   std::string config;
   std::string output;
@@ -73,6 +75,7 @@ void run_render(const RenderArgs& args) {
 
   MeshLoadOptions options;
   options.up = args.up;
+  options.allow_external_files = args.allow_external_files;
   options.load_textures = args.what == "color" && args.texture.empty();
   Mesh mesh = load_mesh(args.mesh, options);
   if (args.what == "color" && !mesh.has_uvs())
@@ -112,6 +115,7 @@ void setup_render(CLI::App& app) {
                                               "mesh's own texture, else the unpainted colour");
   cmd->add_option("--size", args->size, "Image side in pixels (default: camera.render_size, 1200)")
       ->check(CLI::Range(1, 16384));
+  add_allow_external_files(*cmd, args->allow_external_files);
   cmd->add_option("--up", args->up, "Up axis of the file: y (default) or z (rotated to Y-up)")
       ->check(CLI::IsMember({"y", "z"}));
   cmd->add_option("--background", args->background, "Background colour R,G,B in [0, 1] for --what color");

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "atlas/unwrap.h"
+#include "cli/mesh_flags.h"
 #include "cli/registry.h"
 #include "io/mesh_io.h"
 #include "io/obj_export.h"
@@ -23,11 +24,13 @@ struct UnwrapArgs {
   bool json = false;
   bool reunwrap = false;
   std::string up = "y";
+  bool allow_external_files = false;
 };
 
 void run_unwrap(const UnwrapArgs& args) {
   MeshLoadOptions load;
   load.up = args.up;
+  load.allow_external_files = args.allow_external_files;
   load.load_textures = false;
   Mesh mesh = load_mesh(args.mesh, load);
   bool kept = false;
@@ -76,6 +79,7 @@ void setup_unwrap(CLI::App& app) {
       ->check(CLI::Range(0, 2048));
   cmd->add_flag("--reunwrap", args->reunwrap, "Compute new UVs even when the mesh has its own");
   cmd->add_flag("--json", args->json, "Print one JSON line instead of text");
+  add_allow_external_files(*cmd, args->allow_external_files);
   cmd->add_option("--up", args->up, "Up axis of the file: y (default) or z (rotated to Y-up)")
       ->check(CLI::IsMember({"y", "z"}));
   cmd->callback([args] { run_unwrap(*args); });

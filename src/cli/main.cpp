@@ -6,6 +6,7 @@
 #include <map>
 #include <new>
 
+#include "cli/error_print.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/memory.h"
@@ -34,20 +35,21 @@ int main(int argc, char** argv) {
   CLI::App app{"texture.cpp: text-guided texturing of 3D meshes (TEXTure) in native C++"};
   app.set_version_flag("--version", std::string("texture ") + TEXTURE_VERSION);
   app.require_subcommand(1);
+  bool verbose = false;  // global: `texture --verbose CMD` or `texture CMD ... --verbose`
+  app.add_flag("--verbose", verbose, "On an error, print the full message (e.g. libtorch's stack trace)");
+  app.fallthrough();
   texture::cli::setup_all_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const texture::Error& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
+    return texture::cli::print_error(e, verbose);
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "error: out of memory\n");
     return 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
+  } catch (const std::exception& e) {  // c10::Error among them: several lines of text
+    return texture::cli::print_error(e, verbose);
   }
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "cli/mesh_flags.h"
 #include "core/error.h"
 #include "core/file_util.h"
 #include "image/image_io.h"
@@ -39,6 +40,7 @@ void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_out
   cmd.add_option("--dtype", o.dtype, "auto | fp32 | bf16 | fp16 (guide.dtype)");
   cmd.add_option("--solver", o.solver, "Projection solver: direct | adam (projection.solver)");
   cmd.add_option("--up", o.up, "Up axis of the input mesh: y | z")->check(CLI::IsMember({"y", "z"}));
+  add_allow_external_files(cmd, o.allow_external_files);
   cmd.add_flag("--unwrap", o.unwrap, "Compute a new UV atlas even if the mesh has UVs");
   cmd.add_option("--turntable-frames", o.turntable_frames, "Frames of the turntable (0 = none)");
   cmd.add_flag("--no-view-images", o.no_view_images, "Do not write views/NN/*.png");

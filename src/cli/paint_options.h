@@ -32,6 +32,7 @@ struct PaintCliOptions {
   bool unwrap = false;
   bool no_view_images = false;
   bool quiet = false;
+  bool allow_external_files = false;  // --allow-external-files (glTF URIs outside its folder)
   int stop_after = -1;
   int turntable_frames = 8;
   // Config overrides (set only when given).

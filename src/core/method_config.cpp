@@ -67,7 +67,9 @@ void visit(TrimapConfig& c, Visit&& f) {
   f("edit_dilation", c.edit_dilation);
   f("edit_min_z", c.edit_min_z);
   f("edit_change_l1", c.edit_change_l1);
+  f("min_update_pixels", c.min_update_pixels);
   f("min_update_ratio", c.min_update_ratio);
+  f("edit_refine_pending", c.edit_refine_pending);
 }
 template <typename Visit>
 void visit(CropConfig& c, Visit&& f) {

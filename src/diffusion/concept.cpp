@@ -65,10 +65,22 @@ json ConceptManifest::to_json() const {
     if (!t.direction.empty()) e["direction"] = t.direction;
     toks.push_back(e);
   }
-  return {{"format", kConceptFormat}, {"version", kConceptVersion}, {"tokens", toks},
-          {"hidden_size", hidden_size}, {"base_model", base_model},   {"training_steps", training_steps},
-          {"seed", seed},               {"dtype", dtype},             {"loss", loss},
-          {"embeddings", kEmbedsName},  {"unet", "unet"}};
+  json j = {{"format", kConceptFormat},
+            {"version", kConceptVersion},
+            {"tokens", toks},
+            {"hidden_size", hidden_size},
+            {"base_model", base_model},
+            {"training_steps", training_steps},
+            {"seed", seed},
+            {"dtype", dtype},
+            {"loss", loss},
+            {"embeddings", kEmbedsName},
+            {"unet", "unet"}};
+  if (!base_model_folder.empty())
+    j["base_model_folder"] = base_model_folder;
+  if (!base_model_weights_hash.empty())
+    j["base_model_weights_hash"] = base_model_weights_hash;
+  return j;
 }
 
 ConceptManifest ConceptManifest::from_json(const json& j, const std::string& path) {
@@ -84,6 +96,9 @@ ConceptManifest ConceptManifest::from_json(const json& j, const std::string& pat
   m.hidden_size = int_field(j, "hidden_size", path);
   if (m.hidden_size <= 0) fail_file(path, "missing or invalid 'hidden_size'");
   m.base_model = string_field(j, "base_model", path, false);
+  m.base_model_folder = string_field(j, "base_model_folder", path, false);
+  m.base_model_weights_hash =
+      string_field(j, "base_model_weights_hash", path, false);
   m.training_steps = int_field(j, "training_steps", path);
   m.seed = static_cast<std::uint64_t>(int_field(j, "seed", path));
   m.dtype = string_field(j, "dtype", path, false);

@@ -1,11 +1,13 @@
 #include "pipeline/painter.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
 #include "image/ops.h"
 #include "paint/checkerboard.h"
 #include "paint/crop.h"
+#include "paint/edit_tally.h"
 #include "paint/texel_taps.h"
 #include "render/camera.h"
 #include "render/rasterizer.h"
@@ -111,6 +113,9 @@ PaintState Painter::initial_state(const Image* initial_texture, const Image* ref
       float l1 = 0.f;
       for (int c = 0; c < 3; ++c) l1 += std::fabs(reference_texture->data[t * 3 + c] - initial_texture->data[t * 3 + c]);
       s.meta.data[t * 3 + 1] = l1 > config_.trimap.edit_change_l1 ? 1.f : 0.f;
+      s.meta.data[t * 3 + 2] =
+          s.meta.data[t * 3 + 1]; // pending until a view refines it
+                                  // (paint/edit_tally.h)
     }
   }
   return s;
@@ -148,8 +153,14 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
   }
   result.render = rgb;
   result.depth = inputs.depth;
-  if (options_.trimap_mode == TrimapMode::scribble_edit && trimap.update_ratio < config_.trimap.min_update_ratio) {
-    result.skipped = true;  // scribble editing: too little to repaint from here (reference)
+  const bool too_small =
+      trimap.update_pixels == 0 ||
+      trimap.update_pixels < static_cast<std::size_t>(std::max(
+                                 0, config_.trimap.min_update_pixels)) ||
+      trimap.update_ratio < config_.trimap.min_update_ratio;
+  if (options_.trimap_mode == TrimapMode::scribble_edit && too_small) {
+    result.skipped =
+        true; // scribble editing: nothing (or too little) to repaint from here
     result.trimap = std::move(trimap);
     ++state.next_view;
     return result;
@@ -185,6 +196,8 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
   ProjectionMask mask;
   result.projection = project_back(pb, z_cache, state.texture, state.meta, config_.projection, &mask);
   result.projection_weights = mask.weights;
+  if (options_.trimap_mode == TrimapMode::scribble_edit)
+    mark_edits_refined(frame, trimap.update, mask.weights, state.meta);
   result.trimap = std::move(trimap);
   ++state.next_view;
   return result;

@@ -25,6 +25,7 @@
 #include "diffusion/concept.h"
 #include "diffusion/image_tensor.h"
 #include "diffusion/model_folder.h"
+#include "diffusion/model_identity.h"
 #include "diffusion/runtime.h"
 #include "diffusion/schedulers.h"
 #include "diffusion/tokenizer.h"
@@ -54,6 +55,7 @@ struct ConceptTrainer::Impl {
   c10::Device device{c10::kCPU};
   c10::ScalarType compute = c10::kFloat;
   std::string base_model;
+  ModelIdentity base_identity;
   ModelFolder folder;
   std::optional<ClipTokenizer> tokenizer;
   TokenizerMode mode = TokenizerMode::HfSd2;
@@ -177,6 +179,8 @@ struct ConceptTrainer::Impl {
     m.tokens = tokens;
     m.hidden_size = text->token_embedding().size(1);
     m.base_model = base_model;
+    m.base_model_folder = base_identity.folder;
+    m.base_model_weights_hash = base_identity.weights_hash;
     m.training_steps = steps_done;
     m.seed = seed;
     m.dtype = dtype_label(compute);
@@ -232,6 +236,8 @@ ConceptTrainer::ConceptTrainer(const MethodConfig& config, const TrainerOptions&
   }
   if (m.base_model.empty()) fail("texture learn: --depth-model is required");
   m.folder = ModelFolder::open(m.base_model, "", 5);
+  m.base_identity = identify_model(
+      m.base_model); // recorded in concept.json for `paint --concept`
   m.tokenizer.emplace(ClipTokenizer::load(m.folder.tokenizer));
   m.mode = tokenizer_mode_of_folder(m.folder.tokenizer);
   m.text = load_clip_text(m.folder.text_encoder, at::kFloat, m.device);

@@ -62,14 +62,15 @@ TEST_F(EditCli, ScribbleOfAnotherSizeIsAOneLineError) {
 }
 
 TEST_F(EditCli, ScribbleIdenticalToTheAtlasIsNothingToEdit) {
-  // Identical, and changed by less than the edit threshold (L1 0.094 < trimap.edit_change_l1 =
-  // 0.1, in 8-bit steps): both are nothing to edit, with no output at all.
+  // Identical, and changed by less than the edit threshold (L1 0.094 <
+  // trimap.edit_change_l1 = 0.1, in 8-bit steps): both are nothing to edit,
+  // with no output at all, and exit code 3 (nothing edited; cli/run_state.h).
   Image faint = atlas;
   for (float& v : faint.data) v = std::min(1.f, v + 8.f / 255.f);
   save_png((dir / "faint.png").string(), faint);
   for (const char* scribble : {"atlas.png", "faint.png"}) {
     const auto r = test::run_cli(edit_args(vase(), "--scribble " + shell_quote((dir / scribble).string())));
-    EXPECT_EQ(r.exit_code, 0) << scribble << ": " << r.err;
+    EXPECT_EQ(r.exit_code, 3) << scribble << ": " << r.err;
     EXPECT_NE(r.out.find("nothing to edit"), std::string::npos) << scribble << ": " << r.out;
     EXPECT_FALSE(fs::exists(dir / "run")) << scribble;
   }

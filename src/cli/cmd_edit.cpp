@@ -2,7 +2,6 @@
 // METHOD.md s6. Text refinement starts from the whole texture as refine; scribble editing
 // repaints only around the texels the user changed.
 #include <CLI/CLI.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -30,30 +29,24 @@ struct EditOptions {
   std::string scribble;
 };
 
-// How many edited texels the views refined (paint/edit_tally.h), from the final
-// checkpoint; exits with kExitNothingEdited when none was.
-void report_edit_tally(const std::string &run_dir, const MethodConfig &config) {
+// How many edited texels the views refined (paint/edit_tally.h), from the final checkpoint;
+// exits with kExitNothingEdited when none was.
+void report_edit_tally(const std::string& run_dir, const MethodConfig& config) {
   const auto checkpoint = load_checkpoint(run_dir);
-  if (!checkpoint)
-    return;
+  if (!checkpoint) return;
   const EditTally tally = tally_edits(checkpoint->state.meta);
   if (tally.edited > 0 && tally.refined() == 0) {
     std::fprintf(stderr,
-                 "edit: nothing was edited: no view sees any of the %zu edited "
-                 "texels at z-normal >= %.2f, so %s "
-                 "equals the scribbled texture (add a view that faces the "
-                 "scribble with --views)\n",
-                 tally.edited, config.trimap.edit_min_z,
-                 (fs::path(run_dir) / "texture.png").string().c_str());
+                 "edit: nothing was edited: no view sees any of the %zu edited texels at z-normal >= %.2f, so %s "
+                 "equals the scribbled texture (add a view that faces the scribble with --views)\n",
+                 tally.edited, config.trimap.edit_min_z, (fs::path(run_dir) / "texture.png").string().c_str());
     throw CLI::RuntimeError(kExitNothingEdited);
   }
   if (tally.pending > 0)
     std::fprintf(stderr,
-                 "edit: refined %zu of %zu edited texels; %zu are seen by no "
-                 "view at z-normal >= %.2f and stay "
+                 "edit: refined %zu of %zu edited texels; %zu are seen by no view at z-normal >= %.2f and stay "
                  "as scribbled\n",
-                 tally.refined(), tally.edited, tally.pending,
-                 config.trimap.edit_min_z);
+                 tally.refined(), tally.edited, tally.pending, config.trimap.edit_min_z);
 }
 
 size_t changed_texels(const Image& a, const Image& b, float threshold) {
@@ -66,18 +59,16 @@ size_t changed_texels(const Image& a, const Image& b, float threshold) {
   return n;
 }
 
-void run(EditOptions e, const GivenFlags &given,
-         const std::vector<std::string> &command_line) {
+void run(EditOptions e, const GivenFlags& given, const std::vector<std::string>& command_line) {
   install_interrupt_handler();
-  PaintCliOptions &o = e.paint;
+  PaintCliOptions& o = e.paint;
   EditInputs inputs{e.texture, e.scribble};
-  // Fills o and inputs from RUN/run.json on --resume, and the models and config
-  // from the run folder of the texture being edited, when it has one.
+  // Fills o and inputs from RUN/run.json on --resume, and the models and config from the run
+  // folder of the texture being edited, when it has one.
   RunPlan plan = plan_run(o, given, command_line, "edit", &inputs);
   e.texture = inputs.texture;
   e.scribble = inputs.scribble;
-  if (e.texture.empty())
-    fail("edit: --texture is required");
+  if (e.texture.empty()) fail("edit: --texture is required");
   const Image atlas = load_image_rgb(e.texture);
   require_square_power_of_two(atlas, e.texture);
   Image scribble;
@@ -88,7 +79,7 @@ void run(EditOptions e, const GivenFlags &given,
                                 " but the texture " + e.texture + " is " + std::to_string(atlas.width) + "x" +
                                 std::to_string(atlas.height));
   }
-  RunFolder &run = plan.run;
+  RunFolder& run = plan.run;
   run.config.atlas.texture_size = atlas.width;  // the atlas defines the texture size
   if (!scribble.empty() && changed_texels(scribble, atlas, run.config.trimap.edit_change_l1) == 0) {
     std::printf("edit: %s does not differ from %s: nothing to edit\n", e.scribble.c_str(), e.texture.c_str());
@@ -98,11 +89,10 @@ void run(EditOptions e, const GivenFlags &given,
   DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
   if (!o.quiet) {
     if (!plan.source_run.empty())
-      std::fprintf(stderr, "edit: models and config of the run in %s\n",
-                   plan.source_run.c_str());
+      std::fprintf(stderr, "edit: models and config of the run in %s\n", plan.source_run.c_str());
     std::fprintf(stderr, "%s", generator.describe().c_str());
   }
-  record_run(plan); // RUN/run.json, before the first view
+  record_run(plan);  // RUN/run.json, before the first view
 
   PaintJob job = paint_job(o, run);
   job.painter.trimap_mode = scribble.empty() ? TrimapMode::initial_texture : TrimapMode::scribble_edit;
@@ -110,10 +100,8 @@ void run(EditOptions e, const GivenFlags &given,
   job.reference_texture = scribble.empty() ? nullptr : &atlas;
   const PaintOutcome outcome = run_paint_job(mesh, run.config, job, generator);
   if (!o.quiet) std::fprintf(stderr, "edit: %d view(s) in %.1f s\n", outcome.views_painted, outcome.seconds);
-  if (!outcome.complete)
-    return;
-  if (!scribble.empty())
-    report_edit_tally(run.dir, run.config);
+  if (!outcome.complete) return;
+  if (!scribble.empty()) report_edit_tally(run.dir, run.config);
   std::printf("%s\n", (fs::path(run.dir) / "texture.png").string().c_str());
 }
 
@@ -121,12 +109,9 @@ void setup(CLI::App& app) {
   auto e = std::make_shared<EditOptions>();
   auto* cmd = app.add_subcommand("edit", "Refine an existing texture by text, or repaint around scribbles");
   add_paint_options(*cmd, e->paint);
-  cmd->add_option(
-      "--texture", e->texture,
-      "The mesh's current texture atlas (PNG/JPEG); optional with --resume");
+  cmd->add_option("--texture", e->texture, "The mesh's current texture atlas (PNG/JPEG); optional with --resume");
   cmd->add_option("--scribble", e->scribble, "The same atlas with the user's scribbles (scribble editing)");
-  cmd->callback(
-      [e, cmd] { run(*e, flags_given(*cmd), command_line_of(*cmd)); });
+  cmd->callback([e, cmd] { run(*e, flags_given(*cmd), command_line_of(*cmd)); });
 }
 
 TEXTURE_COMMAND("edit", setup);

@@ -1,6 +1,5 @@
 // `texture paint MESH --prompt TEXT -o RUN_DIR`: TEXTure's painting (METHOD.md s4).
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <filesystem>
 
@@ -33,17 +32,15 @@ void print_outcome(const PaintOutcome& outcome, const DiffusionViewGenerator& ge
     std::printf("%s\n", (run_dir / "mesh.glb").string().c_str());
 }
 
-void run(PaintCliOptions o, const GivenFlags &given,
-         const std::vector<std::string> &command_line) {
+void run(PaintCliOptions o, const GivenFlags& given, const std::vector<std::string>& command_line) {
   install_interrupt_handler();
-  RunPlan plan = plan_run(o, given, command_line,
-                          "paint"); // fills o from RUN/run.json on --resume
-  const RunFolder &run = plan.run;
+  RunPlan plan = plan_run(o, given, command_line, "paint");  // fills o from RUN/run.json on --resume
+  const RunFolder& run = plan.run;
   const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false}, run.config,
                                          o.unwrap ? UvPolicy::unwrap : UvPolicy::keep_or_unwrap);
   DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
   if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());
-  record_run(plan); // RUN/run.json, before the first view
+  record_run(plan);  // RUN/run.json, before the first view
   print_outcome(run_paint_job(mesh, run.config, paint_job(o, run), generator), generator, run.dir, o.quiet);
 }
 
@@ -51,9 +48,7 @@ void setup(CLI::App& app) {
   auto options = std::make_shared<PaintCliOptions>();
   auto* cmd = app.add_subcommand("paint", "Paint a texture for a mesh from a text prompt (TEXTure)");
   add_paint_options(*cmd, *options);
-  cmd->callback([options, cmd] {
-    run(*options, flags_given(*cmd), command_line_of(*cmd));
-  });
+  cmd->callback([options, cmd] { run(*options, flags_given(*cmd), command_line_of(*cmd)); });
 }
 
 TEXTURE_COMMAND("paint", setup);

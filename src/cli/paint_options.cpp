@@ -14,15 +14,11 @@ namespace texture::cli {
 
 void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_output) {
   if (with_mesh_and_output) {
-    // Not required: `--resume RUN` alone takes the mesh from RUN/run.json
-    // (cli/run_state.h).
-    cmd.add_option("mesh", o.mesh,
-                   "Mesh to paint (OBJ, PLY, OFF, STL, glTF, GLB); optional "
-                   "with --resume");
+    // Not required: `--resume RUN` alone takes the mesh from RUN/run.json (cli/run_state.h).
+    cmd.add_option("mesh", o.mesh, "Mesh to paint (OBJ, PLY, OFF, STL, glTF, GLB); optional with --resume");
     cmd.add_option("-o,--output", o.run_dir, "Run folder (outputs, checkpoints)");
     cmd.add_option("--resume", o.resume_dir,
-                   "Continue the interrupted run in this folder (everything "
-                   "else comes from RUN/run.json)");
+                   "Continue the interrupted run in this folder (everything else comes from RUN/run.json)");
   }
   cmd.add_option("--concept", o.concept_dir,
                  "Concept folder from `texture learn`: its tokens and fine-tuned depth UNet; write the prompt "
@@ -111,11 +107,8 @@ std::vector<ViewSpec> parse_view_list(const std::string& text) {
   return views;
 }
 
-MethodConfig resolve_paint_config(const PaintCliOptions &o,
-                                  const MethodConfig *base) {
-  MethodConfig c = !o.config_file.empty() ? load_method_config(o.config_file)
-                   : base                 ? *base
-                                          : MethodConfig{};
+MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* base) {
+  MethodConfig c = !o.config_file.empty() ? load_method_config(o.config_file) : base ? *base : MethodConfig{};
   if (o.prompt) c.guide.prompt = *o.prompt;
   if (o.negative_prompt) c.guide.negative_prompt = *o.negative_prompt;
   if (o.mode) c.guide.mode = *o.mode;

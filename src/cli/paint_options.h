@@ -42,10 +42,8 @@ struct PaintCliOptions {
 };
 
 void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_output = true);
-// Config file (else `base`, else the defaults) + overrides; validates values a
-// user can get wrong.
-MethodConfig resolve_paint_config(const PaintCliOptions &o,
-                                  const MethodConfig *base = nullptr);
+// Config file (else `base`, else the defaults) + overrides; validates values a user can get wrong.
+MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* base = nullptr);
 // "white", "#RRGGBB", "R,G,B" (0-1 or 0-255) -> colour; anything else is an image path.
 bool parse_color(const std::string& text, std::array<float, 3>& rgb);
 std::vector<ViewSpec> parse_view_list(const std::string& text);

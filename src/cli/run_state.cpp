@@ -1,12 +1,10 @@
 #include "cli/run_state.h"
 
 #include <CLI/CLI.hpp>
-
 #include <array>
 #include <filesystem>
-#include <optional>
-
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "core/content_hash.h"
 #include "core/error.h"
@@ -21,199 +19,157 @@ namespace {
 
 using diffusion::ModelIdentity;
 
-std::string option_name(const CLI::Option &opt) {
-  if (!opt.get_lnames().empty())
-    return opt.get_lnames().front();
-  if (opt.get_positional())
-    return opt.get_name(true);
+std::string option_name(const CLI::Option& opt) {
+  if (!opt.get_lnames().empty()) return opt.get_lnames().front();
+  if (opt.get_positional()) return opt.get_name(true);
   return opt.get_snames().empty() ? opt.get_name() : opt.get_snames().front();
 }
 
-std::string absolute(const std::string &path) {
+std::string absolute(const std::string& path) {
   std::error_code ec;
   const fs::path p = fs::weakly_canonical(fs::absolute(path), ec);
   return ec ? fs::absolute(path).lexically_normal().string() : p.string();
 }
 
-RecordedModel record_of(const ModelIdentity &m) {
-  return {m.spec, m.folder, m.weights_hash};
-}
-ModelIdentity identity_of(const RecordedModel &m) {
-  return {m.spec, m.folder, m.weights_hash};
-}
+RecordedModel record_of(const ModelIdentity& m) { return {m.spec, m.folder, m.weights_hash}; }
+ModelIdentity identity_of(const RecordedModel& m) { return {m.spec, m.folder, m.weights_hash}; }
 
 // "white", "#RRGGBB" and "R,G,B" stay as typed; anything else is an image,
 // recorded absolute.
-std::string background_record(const std::string &background) {
+std::string background_record(const std::string& background) {
   std::array<float, 3> rgb;
-  if (background.empty() || parse_color(background, rgb))
-    return background;
+  if (background.empty() || parse_color(background, rgb)) return background;
   return absolute(background);
 }
 
-const char *const kConfigFlags[] = {
-    "config", "prompt",   "negative-prompt", "mode",
-    "dtype",  "solver",   "scheduler",       "seed",
-    "steps",  "guidance", "texture-size",    "render-size",
-    "views"};
+const char* const kConfigFlags[] = {"config",    "prompt", "negative-prompt", "mode",     "dtype",        "solver",
+                                    "scheduler", "seed",   "steps",           "guidance", "texture-size", "render-size",
+                                    "views"};
 
 // The first leaf where two JSON values differ, as "section.key".
-std::string first_difference(const json &a, const json &b,
-                             const std::string &prefix = "") {
+std::string first_difference(const json& a, const json& b, const std::string& prefix = "") {
   if (a.is_object() && b.is_object()) {
     for (auto it = a.begin(); it != a.end(); ++it) {
-      const std::string key =
-          prefix.empty() ? it.key() : prefix + "." + it.key();
-      if (!b.contains(it.key()))
-        return key;
+      const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
+      if (!b.contains(it.key())) return key;
       const std::string d = first_difference(*it, b[it.key()], key);
-      if (!d.empty())
-        return d;
+      if (!d.empty()) return d;
     }
     for (auto it = b.begin(); it != b.end(); ++it)
-      if (!a.contains(it.key()))
-        return prefix.empty() ? it.key() : prefix + "." + it.key();
+      if (!a.contains(it.key())) return prefix.empty() ? it.key() : prefix + "." + it.key();
     return "";
   }
   return a == b ? "" : prefix;
 }
 
-json at_path(const json &j, const std::string &dotted) {
-  const json *p = &j;
+json at_path(const json& j, const std::string& dotted) {
+  const json* p = &j;
   std::size_t start = 0;
   while (start <= dotted.size()) {
     const std::size_t dot = dotted.find('.', start);
-    const std::string key = dotted.substr(
-        start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (!p->is_object() || !p->contains(key))
-      return nullptr;
+    const std::string key = dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (!p->is_object() || !p->contains(key)) return nullptr;
     p = &(*p)[key];
-    if (dot == std::string::npos)
-      break;
+    if (dot == std::string::npos) break;
     start = dot + 1;
   }
   return *p;
 }
 
 struct Resumer {
-  const GivenFlags &given;
-  const RunManifest &m;
-  std::string record; // RUN/run.json, for messages
+  const GivenFlags& given;
+  const RunManifest& m;
+  std::string record;  // RUN/run.json, for messages
 
-  bool has(const std::string &flag) const { return given.count(flag) != 0; }
-  [[noreturn]] void conflict(const std::string &what) const {
-    fail_file(record, what + "; resume with no flags (or with the recorded "
-                             "ones), or start a new run");
+  bool has(const std::string& flag) const { return given.count(flag) != 0; }
+  [[noreturn]] void conflict(const std::string& what) const {
+    fail_file(record, what +
+                          "; resume with no flags (or with the recorded "
+                          "ones), or start a new run");
   }
 
   // A file recorded with its hash: the given path must hold the same bytes;
   // without one the recorded file must still be there, unchanged.
-  std::string file(const std::string &given_path, bool given_flag,
-                   const std::string &recorded,
-                   const std::string &recorded_hash,
-                   const std::string &what) const {
+  std::string file(const std::string& given_path, bool given_flag, const std::string& recorded,
+                   const std::string& recorded_hash, const std::string& what) const {
     if (given_flag) {
       if (file_content_hash(given_path) != recorded_hash)
-        conflict(what + " " + given_path + " is not the run's (" + recorded +
-                 ")");
+        conflict(what + " " + given_path + " is not the run's (" + recorded + ")");
       return absolute(given_path);
     }
     std::error_code ec;
     if (!fs::is_regular_file(recorded, ec))
-      fail_file(recorded, "the run's " + what + " is missing (" + record +
-                              "); give it on the command line");
+      fail_file(recorded, "the run's " + what + " is missing (" + record + "); give it on the command line");
     if (file_content_hash(recorded) != recorded_hash)
-      fail_file(recorded, "has changed since the run started (" + record +
-                              " records another hash)");
+      fail_file(recorded, "has changed since the run started (" + record + " records another hash)");
     return recorded;
   }
 
-  std::string model(const std::string &value, const std::string &flag,
-                    const RecordedModel &rec) const {
+  std::string model(const std::string& value, const std::string& flag, const RecordedModel& rec) const {
     if (rec.spec.empty() && rec.folder.empty()) {
-      if (has(flag) && !value.empty())
-        conflict("--" + flag + " " + value + ": the run used none");
+      if (has(flag) && !value.empty()) conflict("--" + flag + " " + value + ": the run used none");
       return "";
     }
     if (has(flag)) {
       const ModelIdentity now = diffusion::identify_model(value);
       if (!diffusion::same_model(now, identity_of(rec)))
-        conflict("--" + flag + " " + value +
-                 " holds other weights than the run's '" + rec.spec + "' (" +
-                 rec.folder + ")");
+        conflict("--" + flag + " " + value + " holds other weights than the run's '" + rec.spec + "' (" + rec.folder +
+                 ")");
       return now.folder;
     }
     const auto found = diffusion::locate_recorded_model(identity_of(rec));
     if (!found)
-      fail_file(record,
-                "the run's " + flag + " '" + rec.spec + "' (" + rec.folder +
-                    ") is not on this machine (or has changed); give --" +
-                    flag + " with the same model");
+      fail_file(record, "the run's " + flag + " '" + rec.spec + "' (" + rec.folder +
+                            ") is not on this machine (or has changed); give --" + flag + " with the same model");
     return found->folder;
   }
 
   template <typename T>
-  T option(const std::string &flag, const T &value, const T &recorded) const {
-    if (has(flag) && !(value == recorded))
-      conflict("--" + flag + " differs from the run's");
+  T option(const std::string& flag, const T& value, const T& recorded) const {
+    if (has(flag) && !(value == recorded)) conflict("--" + flag + " differs from the run's");
     return recorded;
   }
 
-  MethodConfig config(const PaintCliOptions &o) const {
+  MethodConfig config(const PaintCliOptions& o) const {
     bool any = false;
-    for (const char *f : kConfigFlags)
-      any = any || has(f);
-    if (!any)
-      return m.config;
+    for (const char* f : kConfigFlags) any = any || has(f);
+    if (!any) return m.config;
     MethodConfig candidate = resolve_paint_config(o, &m.config);
-    if (!has("texture-size"))
-      candidate.atlas.texture_size =
-          m.config.atlas.texture_size; // edit: the atlas's
+    if (!has("texture-size")) candidate.atlas.texture_size = m.config.atlas.texture_size;  // edit: the atlas's
     json a, b;
     to_json(a, candidate);
     to_json(b, m.config);
     const std::string key = first_difference(a, b);
     if (!key.empty())
-      conflict("the flags give " + key + " = " + at_path(a, key).dump() +
-               ", the run has " + at_path(b, key).dump());
+      conflict("the flags give " + key + " = " + at_path(a, key).dump() + ", the run has " + at_path(b, key).dump());
     return m.config;
   }
 };
 
-RunPlan plan_resume(PaintCliOptions &o, const GivenFlags &given,
-                    const std::string &command, EditInputs *edit,
-                    const RunManifest &m) {
+RunPlan plan_resume(PaintCliOptions& o, const GivenFlags& given, const std::string& command, EditInputs* edit,
+                    const RunManifest& m) {
   const std::string dir = o.resume_dir;
   if (m.command != command)
-    fail_file(dir, "is a `texture " + m.command +
-                       "` run; continue it with `texture " + m.command +
-                       " --resume " + dir + "`");
+    fail_file(
+        dir, "is a `texture " + m.command + "` run; continue it with `texture " + m.command + " --resume " + dir + "`");
   const Resumer r{given, m, run_manifest_path(dir).string()};
-  o.mesh =
-      r.file(o.mesh, given.count("mesh") != 0, m.mesh, m.mesh_hash, "mesh");
+  o.mesh = r.file(o.mesh, given.count("mesh") != 0, m.mesh, m.mesh_hash, "mesh");
   o.depth_model = r.model(o.depth_model, "depth-model", m.depth_model);
   o.inpaint_model = r.model(o.inpaint_model, "inpaint-model", m.inpaint_model);
   if (r.has("concept") && absolute(o.concept_dir) != m.concept_dir)
-    r.conflict("--concept " + o.concept_dir + " is not the run's concept '" +
-               m.concept_dir + "'");
+    r.conflict("--concept " + o.concept_dir + " is not the run's concept '" + m.concept_dir + "'");
   o.concept_dir = m.concept_dir;
   o.up = r.option("up", o.up, m.options.up);
   o.unwrap = r.option("unwrap", o.unwrap, m.options.unwrap);
-  o.background = r.option("background", background_record(o.background),
-                          m.options.background);
-  o.turntable_frames = r.option("turntable-frames", o.turntable_frames,
-                                m.options.turntable_frames);
-  o.no_view_images = !r.option("no-view-images", !o.no_view_images,
-                               m.options.save_view_images);
+  o.background = r.option("background", background_record(o.background), m.options.background);
+  o.turntable_frames = r.option("turntable-frames", o.turntable_frames, m.options.turntable_frames);
+  o.no_view_images = !r.option("no-view-images", !o.no_view_images, m.options.save_view_images);
   if (edit) {
-    edit->texture = r.file(edit->texture, given.count("texture") != 0,
-                           m.edit.texture, m.edit.texture_hash, "texture");
-    if (m.edit.scribble.empty() && given.count("scribble"))
-      r.conflict("--scribble: the run is a text refinement");
+    edit->texture = r.file(edit->texture, given.count("texture") != 0, m.edit.texture, m.edit.texture_hash, "texture");
+    if (m.edit.scribble.empty() && given.count("scribble")) r.conflict("--scribble: the run is a text refinement");
     if (!m.edit.scribble.empty())
       edit->scribble =
-          r.file(edit->scribble, given.count("scribble") != 0, m.edit.scribble,
-                 m.edit.scribble_hash, "scribble");
+          r.file(edit->scribble, given.count("scribble") != 0, m.edit.scribble, m.edit.scribble_hash, "scribble");
   }
   RunPlan plan;
   plan.manifest = m;
@@ -228,41 +184,34 @@ RunPlan plan_resume(PaintCliOptions &o, const GivenFlags &given,
 
 // The run folder `texture edit` finds beside the mesh or the texture it is
 // given.
-std::optional<std::pair<std::string, RunManifest>>
-source_run_of(const std::string &mesh, const std::string &texture) {
-  for (const std::string &file : {mesh, texture}) {
-    if (file.empty())
-      continue;
+std::optional<std::pair<std::string, RunManifest>> source_run_of(const std::string& mesh, const std::string& texture) {
+  for (const std::string& file : {mesh, texture}) {
+    if (file.empty()) continue;
     const fs::path dir = fs::path(absolute(file)).parent_path();
-    if (auto m = load_run_manifest(dir))
-      return std::make_pair(dir.string(), std::move(*m));
+    if (auto m = load_run_manifest(dir)) return std::make_pair(dir.string(), std::move(*m));
   }
   return std::nullopt;
 }
 
-} // namespace
+}  // namespace
 
-GivenFlags flags_given(const CLI::App &cmd) {
+GivenFlags flags_given(const CLI::App& cmd) {
   GivenFlags given;
-  for (const CLI::Option *opt : cmd.get_options())
-    if (opt->count() > 0)
-      given.insert(option_name(*opt));
+  for (const CLI::Option* opt : cmd.get_options())
+    if (opt->count() > 0) given.insert(option_name(*opt));
   return given;
 }
 
-std::vector<std::string> command_line_of(const CLI::App &cmd) {
+std::vector<std::string> command_line_of(const CLI::App& cmd) {
   std::vector<std::string> line = {"texture", cmd.get_name()};
-  for (const CLI::Option *opt : cmd.get_options()) {
-    if (opt->count() == 0)
-      continue;
+  for (const CLI::Option* opt : cmd.get_options()) {
+    if (opt->count() == 0) continue;
     if (opt->get_positional()) {
-      for (const auto &v : opt->results())
-        line.push_back(v);
-    } else if (opt->get_type_size_max() == 0) { // a flag
-      for (std::size_t i = 0; i < opt->count(); ++i)
-        line.push_back("--" + option_name(*opt));
+      for (const auto& v : opt->results()) line.push_back(v);
+    } else if (opt->get_type_size_max() == 0) {  // a flag
+      for (std::size_t i = 0; i < opt->count(); ++i) line.push_back("--" + option_name(*opt));
     } else {
-      for (const auto &v : opt->results()) {
+      for (const auto& v : opt->results()) {
         line.push_back("--" + option_name(*opt));
         line.push_back(v);
       }
@@ -271,22 +220,19 @@ std::vector<std::string> command_line_of(const CLI::App &cmd) {
   return line;
 }
 
-RunPlan plan_run(PaintCliOptions &o, const GivenFlags &given,
-                 const std::vector<std::string> &command_line,
-                 const std::string &command, EditInputs *edit) {
+RunPlan plan_run(PaintCliOptions& o, const GivenFlags& given, const std::vector<std::string>& command_line,
+                 const std::string& command, EditInputs* edit) {
   if (!o.resume_dir.empty()) {
-    if (auto m = load_run_manifest(o.resume_dir))
-      return plan_resume(o, given, command, edit, *m);
+    if (auto m = load_run_manifest(o.resume_dir)) return plan_resume(o, given, command, edit, *m);
     // A folder from before run.json: every flag of the first run must be given
     // again.
     if (o.mesh.empty())
-      fail_file(o.resume_dir, "has no run.json (a run from an older version): "
-                              "give MESH and the first run's flags again");
+      fail_file(o.resume_dir,
+                "has no run.json (a run from an older version): "
+                "give MESH and the first run's flags again");
     if (!o.concept_dir.empty())
       o.depth_model = diffusion::depth_model_for_concept(
-          o.concept_dir,
-          given.count("depth-model") ? std::optional<std::string>(o.depth_model)
-                                     : std::nullopt,
+          o.concept_dir, given.count("depth-model") ? std::optional<std::string>(o.depth_model) : std::nullopt,
           o.depth_model);
     RunPlan plan;
     plan.legacy_resume = true;
@@ -294,74 +240,56 @@ RunPlan plan_run(PaintCliOptions &o, const GivenFlags &given,
     return plan;
   }
 
-  if (o.mesh.empty())
-    fail(command + ": give the MESH (or --resume RUN_DIR)");
-  if (o.run_dir.empty())
-    fail(command +
-         ": give the run folder with -o RUN_DIR (or --resume RUN_DIR)");
-  if (fs::exists(run_manifest_path(o.run_dir)) ||
-      fs::exists(checkpoint_path(o.run_dir)))
-    fail_file(
-        o.run_dir,
-        "already holds a run (use --resume to continue it, or another folder)");
+  if (o.mesh.empty()) fail(command + ": give the MESH (or --resume RUN_DIR)");
+  if (o.run_dir.empty()) fail(command + ": give the run folder with -o RUN_DIR (or --resume RUN_DIR)");
+  if (fs::exists(run_manifest_path(o.run_dir)) || fs::exists(checkpoint_path(o.run_dir)))
+    fail_file(o.run_dir, "already holds a run (use --resume to continue it, or another folder)");
 
   RunPlan plan;
-  const MethodConfig *base = nullptr;
+  const MethodConfig* base = nullptr;
   std::optional<std::pair<std::string, RunManifest>> source;
-  if (edit)
-    source = source_run_of(o.mesh, edit->texture);
+  if (edit) source = source_run_of(o.mesh, edit->texture);
   if (source) {
     // Edit the texture with the models and the config of the run that painted
     // it.
-    const RunManifest &s = source->second;
+    const RunManifest& s = source->second;
     plan.source_run = source->first;
     const std::string record = run_manifest_path(source->first).string();
-    auto locate = [&](const RecordedModel &rec, const char *flag) {
-      if (rec.spec.empty() && rec.folder.empty())
-        return std::string();
+    auto locate = [&](const RecordedModel& rec, const char* flag) {
+      if (rec.spec.empty() && rec.folder.empty()) return std::string();
       const auto found = diffusion::locate_recorded_model(identity_of(rec));
       if (!found)
-        fail_file(record, std::string("the ") + flag +
-                              " of the run that painted the texture ('" +
-                              rec.spec + "') is not on this machine; give --" +
-                              flag);
+        fail_file(record, std::string("the ") + flag + " of the run that painted the texture ('" + rec.spec +
+                              "') is not on this machine; give --" + flag);
       return found->folder;
     };
-    if (!given.count("depth-model"))
-      o.depth_model = locate(s.depth_model, "depth-model");
-    if (!given.count("inpaint-model"))
-      o.inpaint_model = locate(s.inpaint_model, "inpaint-model");
-    if (!given.count("concept"))
-      o.concept_dir = s.concept_dir;
-    if (!given.count("up"))
-      o.up = s.options.up; // its mesh.obj is in the frame the mesh was read in
+    if (!given.count("depth-model")) o.depth_model = locate(s.depth_model, "depth-model");
+    if (!given.count("inpaint-model")) o.inpaint_model = locate(s.inpaint_model, "inpaint-model");
+    if (!given.count("concept")) o.concept_dir = s.concept_dir;
+    if (!given.count("up")) o.up = s.options.up;  // its mesh.obj is in the frame the mesh was read in
     base = &s.config;
   }
   if (!o.concept_dir.empty())
     o.depth_model = diffusion::depth_model_for_concept(
         o.concept_dir,
-        given.count("depth-model") ||
-                (source && !source->second.depth_model.spec.empty())
+        given.count("depth-model") || (source && !source->second.depth_model.spec.empty())
             ? std::optional<std::string>(o.depth_model)
             : std::nullopt,
         o.depth_model);
 
   plan.run.dir = o.run_dir;
   plan.run.config = resolve_paint_config(o, base);
-  if (plan.run.config.guide.prompt.empty())
-    fail(command + ": --prompt is required");
+  if (plan.run.config.guide.prompt.empty()) fail(command + ": --prompt is required");
 
-  RunManifest &m = plan.manifest;
+  RunManifest& m = plan.manifest;
   m.command = command;
   m.command_line = command_line;
   m.mesh = absolute(o.mesh);
   m.mesh_hash = file_content_hash(o.mesh);
   m.depth_model = record_of(diffusion::identify_model(o.depth_model));
-  if (!o.inpaint_model.empty())
-    m.inpaint_model = record_of(diffusion::identify_model(o.inpaint_model));
+  if (!o.inpaint_model.empty()) m.inpaint_model = record_of(diffusion::identify_model(o.inpaint_model));
   m.concept_dir = o.concept_dir.empty() ? "" : absolute(o.concept_dir);
-  m.options = {o.up, o.unwrap, background_record(o.background),
-               o.turntable_frames, !o.no_view_images};
+  m.options = {o.up, o.unwrap, background_record(o.background), o.turntable_frames, !o.no_view_images};
   if (edit) {
     m.edit.texture = absolute(edit->texture);
     m.edit.texture_hash = file_content_hash(edit->texture);
@@ -375,12 +303,11 @@ RunPlan plan_run(PaintCliOptions &o, const GivenFlags &given,
   return plan;
 }
 
-void record_run(RunPlan &plan) {
-  if (!plan.write_manifest)
-    return;
+void record_run(RunPlan& plan) {
+  if (!plan.write_manifest) return;
   plan.manifest.config = plan.run.config;
   save_run_manifest(plan.run.dir, plan.manifest);
   plan.write_manifest = false;
 }
 
-} // namespace texture::cli
+}  // namespace texture::cli

@@ -28,10 +28,10 @@ inline constexpr int kExitNothingEdited = 3;
 // The options the user typed, by long name without dashes ("depth-model",
 // "seed"), positional ones by name ("mesh").
 using GivenFlags = std::set<std::string>;
-GivenFlags flags_given(const CLI::App &cmd);
+GivenFlags flags_given(const CLI::App& cmd);
 // "texture CMD ARGS..." as parsed (for the record; values of list options keep
 // their text).
-std::vector<std::string> command_line_of(const CLI::App &cmd);
+std::vector<std::string> command_line_of(const CLI::App& cmd);
 
 // `texture edit` only: the texture being edited and the scribbled copy.
 struct EditInputs {
@@ -40,12 +40,10 @@ struct EditInputs {
 
 struct RunPlan {
   RunFolder run;
-  RunManifest manifest;        // what RUN/run.json holds (or will hold)
-  bool write_manifest = false; // a new run: write it before the first view
-  bool legacy_resume =
-      false; // --resume of a folder without run.json (flags as before)
-  std::string
-      source_run; // edit: the run folder the edited texture came from, or ""
+  RunManifest manifest;         // what RUN/run.json holds (or will hold)
+  bool write_manifest = false;  // a new run: write it before the first view
+  bool legacy_resume = false;   // --resume of a folder without run.json (flags as before)
+  std::string source_run;       // edit: the run folder the edited texture came from, or ""
 };
 
 // Resolves everything a `paint` / `edit` run needs and fills `o` (and `edit`)
@@ -53,12 +51,11 @@ struct RunPlan {
 // --resume from RUN/run.json (checking every flag given against it), for a new
 // edit from the run folder of the edited texture, for a concept from its
 // recorded base model.
-RunPlan plan_run(PaintCliOptions &o, const GivenFlags &given,
-                 const std::vector<std::string> &command_line,
-                 const std::string &command, EditInputs *edit = nullptr);
+RunPlan plan_run(PaintCliOptions& o, const GivenFlags& given, const std::vector<std::string>& command_line,
+                 const std::string& command, EditInputs* edit = nullptr);
 
 // Writes RUN/run.json for a new run (with plan.run.config, which the caller may
 // have adjusted).
-void record_run(RunPlan &plan);
+void record_run(RunPlan& plan);
 
-} // namespace texture::cli
+}  // namespace texture::cli

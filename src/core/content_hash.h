@@ -12,18 +12,18 @@
 namespace texture {
 
 class Fnv1a64 {
-public:
-  void feed(const void *data, std::size_t n);
-  void feed(const std::string &s) { feed(s.data(), s.size()); }
+ public:
+  void feed(const void* data, std::size_t n);
+  void feed(const std::string& s) { feed(s.data(), s.size()); }
   std::uint64_t value() const { return h_; }
-  std::string hex() const; // "fnv1a64:0123456789abcdef"
+  std::string hex() const;  // "fnv1a64:0123456789abcdef"
 
-private:
+ private:
   std::uint64_t h_ = 1469598103934665603ull;
 };
 
 // The hash of a whole file's bytes ("fnv1a64:..."); Error naming the file when
 // it cannot be read.
-std::string file_content_hash(const std::string &path);
+std::string file_content_hash(const std::string& path);
 
-} // namespace texture
+}  // namespace texture

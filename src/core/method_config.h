@@ -54,17 +54,15 @@ struct TrimapConfig {
   int edit_dilation = 31;
   float edit_min_z = 0.4f;
   float edit_change_l1 = 0.1f;   // texels that differ more than this (L1) are "edited"
-  // Scribble editing skips a view whose update region has fewer pixels than
-  // min_update_pixels (this project: small edits such as eyes or logos must not
-  // vanish) or is a smaller part of the image than min_update_ratio (the
-  // reference's rule: 0.01; 0 = off).
+  // Scribble editing skips a view whose update region has fewer pixels than min_update_pixels
+  // (this project: small edits such as eyes or logos must not vanish) or is a smaller part of
+  // the image than min_update_ratio (the reference's rule: 0.01; 0 = off).
   int min_update_pixels = 16;
   float min_update_ratio = 0.f;
-  // Scribble editing: an edited texel that no view has refined yet is refined
-  // in the first view that sees it at z >= edit_min_z, even when its z cache
-  // (raised by an earlier view that saw it too obliquely) blocks the
-  // reference's z > z_cache + z_update_thr (false = the reference's rule
-  // alone). Meta channel 2 holds "edited, not yet refined".
+  // Scribble editing: an edited texel that no view has refined yet is refined in the first
+  // view that sees it at z >= edit_min_z, even when its z cache (raised by an earlier view that
+  // saw it too obliquely) blocks the reference's z > z_cache + z_update_thr (false = the
+  // reference's rule alone). Meta channel 2 holds "edited, not yet refined".
   bool edit_refine_pending = true;
 };
 

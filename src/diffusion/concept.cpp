@@ -76,10 +76,8 @@ json ConceptManifest::to_json() const {
             {"loss", loss},
             {"embeddings", kEmbedsName},
             {"unet", "unet"}};
-  if (!base_model_folder.empty())
-    j["base_model_folder"] = base_model_folder;
-  if (!base_model_weights_hash.empty())
-    j["base_model_weights_hash"] = base_model_weights_hash;
+  if (!base_model_folder.empty()) j["base_model_folder"] = base_model_folder;
+  if (!base_model_weights_hash.empty()) j["base_model_weights_hash"] = base_model_weights_hash;
   return j;
 }
 
@@ -97,8 +95,7 @@ ConceptManifest ConceptManifest::from_json(const json& j, const std::string& pat
   if (m.hidden_size <= 0) fail_file(path, "missing or invalid 'hidden_size'");
   m.base_model = string_field(j, "base_model", path, false);
   m.base_model_folder = string_field(j, "base_model_folder", path, false);
-  m.base_model_weights_hash =
-      string_field(j, "base_model_weights_hash", path, false);
+  m.base_model_weights_hash = string_field(j, "base_model_weights_hash", path, false);
   m.training_steps = int_field(j, "training_steps", path);
   m.seed = static_cast<std::uint64_t>(int_field(j, "seed", path));
   m.dtype = string_field(j, "dtype", path, false);

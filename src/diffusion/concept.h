@@ -48,10 +48,9 @@ struct ConceptManifest {
   std::vector<ConceptToken> tokens;
   std::int64_t hidden_size = 0;  // text-encoder width the embeddings belong to
   std::string base_model;        // the depth model trained from (path or repo id)
-  // Where base_model resolved to, and its weights' fingerprint
-  // (diffusion/model_identity.h): `paint --concept` finds the same model
-  // without --depth-model and refuses another one. Empty in concepts learnt
-  // before the record existed.
+  // Where base_model resolved to, and its weights' fingerprint (diffusion/model_identity.h):
+  // `paint --concept` finds the same model without --depth-model and refuses another one.
+  // Empty in concepts learnt before the record existed.
   std::string base_model_folder;
   std::string base_model_weights_hash;
   std::int64_t training_steps = 0;

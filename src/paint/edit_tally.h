@@ -16,14 +16,13 @@ namespace texture {
 
 // Clears meta channel 2 on every texel read (bilinear taps with a non-zero
 // weight) by a pixel of `repainted` whose projection weight is above zero.
-void mark_edits_refined(const RasterFrame &frame, const Mask &repainted,
-                        const Image &weights, Image &meta);
+void mark_edits_refined(const RasterFrame& frame, const Mask& repainted, const Image& weights, Image& meta);
 
 struct EditTally {
-  std::size_t edited = 0;  // meta channel 1 set
-  std::size_t pending = 0; // edited and channel 2 still set
+  std::size_t edited = 0;   // meta channel 1 set
+  std::size_t pending = 0;  // edited and channel 2 still set
   std::size_t refined() const { return edited - pending; }
 };
-EditTally tally_edits(const Image &meta);
+EditTally tally_edits(const Image& meta);
 
-} // namespace texture
+}  // namespace texture

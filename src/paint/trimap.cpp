@@ -46,8 +46,7 @@ TrimapInputs trimap_inputs_from_render(const RasterFrame& frame, const Image& rg
     in.z_cache.data[i] = std::min(std::max(m[0], 0.f), 1.f);
     in.edited.data[i] = std::min(std::max(m[1], 0.f), 1.f);
     if (meta_render.channels >= 3) {
-      if (in.pending.empty())
-        in.pending = Image(w, h, 1);
+      if (in.pending.empty()) in.pending = Image(w, h, 1);
       in.pending.data[i] = std::min(std::max(m[2], 0.f), 1.f);
     }
     in.mask.data[i] = frame.mask[i] != 0;
@@ -63,8 +62,7 @@ Trimap calculate_trimap(const TrimapInputs& in, TrimapMode mode, const TrimapCon
   require_plane(in.z_normals, w, h, 1, "the z-normal image");
   require_plane(in.z_cache, w, h, 1, "the z cache");
   require_plane(in.edited, w, h, 1, "the edit mask");
-  if (!in.pending.empty())
-    require_plane(in.pending, w, h, 1, "the pending-edit mask");
+  if (!in.pending.empty()) require_plane(in.pending, w, h, 1, "the pending-edit mask");
   if (in.mask.width != w || in.mask.height != h || in.mask.size() != static_cast<std::size_t>(w) * h)
     fail("trimap: the object mask does not match the render size");
   const std::size_t n = static_cast<std::size_t>(w) * h;
@@ -98,13 +96,10 @@ Trimap calculate_trimap(const TrimapInputs& in, TrimapMode mode, const TrimapCon
         if (in.z_cache.data[i] == 0.f) refine.data[i] = 0;
       break;
     case TrimapMode::scribble_edit:
-      // Not yet refined and seen well enough: refine it now, whatever the z
-      // cache says.
+      // Not yet refined and seen well enough: refine it now, whatever the z cache says.
       if (cfg.edit_refine_pending && !in.pending.empty())
         for (std::size_t i = 0; i < n; ++i)
-          if (in.pending.data[i] > 0.f &&
-              in.z_normals.data[i] >= cfg.edit_min_z)
-            refine.data[i] = 1;
+          if (in.pending.data[i] > 0.f && in.z_normals.data[i] >= cfg.edit_min_z) refine.data[i] = 1;
       for (std::size_t i = 0; i < n; ++i)
         if (in.edited.data[i] == 0.f) refine.data[i] = 0;
       refine = dilate(refine, cfg.edit_dilation);

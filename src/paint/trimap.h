@@ -20,15 +20,14 @@ struct TrimapInputs {
   Image z_normals;  // 1 channel: clamp(camera-space normal z, 0, 1)
   Image z_cache;    // 1 channel: meta render channel 0 (best z so far), clamp(0, 1)
   Image edited;     // 1 channel: meta render channel 1 (scribble edit mask)
-  Image
-      pending; // 1 channel: meta render channel 2 (edited texels no view has
-               // refined yet); empty = none (the reference has no such channel)
+  Image pending;    // 1 channel: meta render channel 2 (edited texels no view has
+                    // refined yet); empty = none (the reference has no such channel)
   Mask mask;        // object mask (face id > -1)
 };
 
-// Builds the inputs from a rasterised view, its raw colour render and its
-// meta-texture render (channel 0 z cache, channel 1 edit mask, channel 2 edits
-// not yet refined; clamped to [0, 1] here as paint_viewpoint does).
+// Builds the inputs from a rasterised view, its raw colour render and its meta-texture render
+// (channel 0 z cache, channel 1 edit mask, channel 2 edits not yet refined; clamped to [0, 1]
+// here as paint_viewpoint does).
 TrimapInputs trimap_inputs_from_render(const RasterFrame& frame, const Image& rgb_raw, const Image& meta_render);
 
 // The reference's three branches, chosen by cfg.guide.initial_texture / reference_texture.
@@ -44,7 +43,7 @@ struct Trimap {
   Mask generate;  // dilate(exact_generate)
   Mask refine;    // after the opening
   float update_ratio = 0.f;  // float32(count(update)) / float32(H * W), as paint_viewpoint
-  std::size_t update_pixels = 0; // count(update)
+  std::size_t update_pixels = 0;  // count(update)
 
   // Intermediate values, kept for the parity checks and the debug images.
   Mask exact_generate;    // L1(rgb_raw, default colour) < sentinel_l1

@@ -113,9 +113,7 @@ PaintState Painter::initial_state(const Image* initial_texture, const Image* ref
       float l1 = 0.f;
       for (int c = 0; c < 3; ++c) l1 += std::fabs(reference_texture->data[t * 3 + c] - initial_texture->data[t * 3 + c]);
       s.meta.data[t * 3 + 1] = l1 > config_.trimap.edit_change_l1 ? 1.f : 0.f;
-      s.meta.data[t * 3 + 2] =
-          s.meta.data[t * 3 + 1]; // pending until a view refines it
-                                  // (paint/edit_tally.h)
+      s.meta.data[t * 3 + 2] = s.meta.data[t * 3 + 1];  // pending until a view refines it (edit_tally.h)
     }
   }
   return s;
@@ -155,12 +153,10 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
   result.depth = inputs.depth;
   const bool too_small =
       trimap.update_pixels == 0 ||
-      trimap.update_pixels < static_cast<std::size_t>(std::max(
-                                 0, config_.trimap.min_update_pixels)) ||
+      trimap.update_pixels < static_cast<std::size_t>(std::max(0, config_.trimap.min_update_pixels)) ||
       trimap.update_ratio < config_.trimap.min_update_ratio;
   if (options_.trimap_mode == TrimapMode::scribble_edit && too_small) {
-    result.skipped =
-        true; // scribble editing: nothing (or too little) to repaint from here
+    result.skipped = true;  // scribble editing: nothing (or too little) to repaint from here
     result.trimap = std::move(trimap);
     ++state.next_view;
     return result;

@@ -51,15 +51,15 @@ class ViewGenerator {
 struct PaintState {
   int next_view = 0;  // views [0, next_view) are painted
   Image texture;      // atlas, 3 channels; unpainted texels hold trimap.default_color
-  Image meta; // meta-texture: 0 best z-normal so far, 1 edited mask, 2 edited
-              // and not yet refined (scribble editing; paint/edit_tally.h)
+  Image meta;         // meta-texture: 0 best z-normal so far, 1 edited mask, 2 edited
+                      // and not yet refined (scribble editing; paint/edit_tally.h)
 };
 
 // Everything one painted view produced, for debug images and tests.
 struct ViewResult {
   int view_index = 0;
-  bool skipped = false; // scribble editing: update area empty or below
-                        // trimap.min_update_pixels
+  bool skipped = false;  // scribble editing: update area empty or below
+                         // trimap.min_update_pixels
   std::string direction;
   Image render;        // the render the crop came from
   Image depth;         // normalised depth, 1 channel

@@ -31,7 +31,7 @@
 
 namespace texture {
 
-inline constexpr const char *kRunManifestFormat = "texture.cpp-run";
+inline constexpr const char* kRunManifestFormat = "texture.cpp-run";
 inline constexpr int kRunManifestVersion = 1;
 
 struct RecordedModel {
@@ -41,19 +41,19 @@ struct RecordedModel {
 struct RunOptionsRecord {
   std::string up = "y";
   bool unwrap = false;
-  std::string background; // a colour, or an image path (absolute)
+  std::string background;  // a colour, or an image path (absolute)
   int turntable_frames = 8;
   bool save_view_images = true;
 };
 
 struct EditRecord {
   std::string texture, texture_hash;
-  std::string scribble, scribble_hash; // "" for text refinement
-  std::string source_run; // the run folder the edited texture came from, or ""
+  std::string scribble, scribble_hash;  // "" for text refinement
+  std::string source_run;               // the run folder the edited texture came from, or ""
 };
 
 struct RunManifest {
-  std::string command; // paint | edit
+  std::string command;  // paint | edit
   std::vector<std::string> command_line;
   std::string mesh, mesh_hash;
   RecordedModel depth_model, inpaint_model;
@@ -63,12 +63,10 @@ struct RunManifest {
   EditRecord edit;
 };
 
-std::filesystem::path run_manifest_path(const std::filesystem::path &run_dir);
-void save_run_manifest(const std::filesystem::path &run_dir,
-                       const RunManifest &manifest);
+std::filesystem::path run_manifest_path(const std::filesystem::path& run_dir);
+void save_run_manifest(const std::filesystem::path& run_dir, const RunManifest& manifest);
 // nullopt when the folder has no run.json; Error naming the file when it is
 // damaged.
-std::optional<RunManifest>
-load_run_manifest(const std::filesystem::path &run_dir);
+std::optional<RunManifest> load_run_manifest(const std::filesystem::path& run_dir);
 
-} // namespace texture
+}  // namespace texture

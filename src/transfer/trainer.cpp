@@ -1,19 +1,19 @@
 #include "transfer/trainer.h"
 
-#include <cmath>
-#include <cstdio>
-#include <filesystem>
-#include <optional>
-#include <sstream>
-
 #include <ATen/ATen.h>
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/autocast_mode.h>
-#include <nlohmann/json.hpp>
-#include <torch/types.h>
 #include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
 #include <torch/serialize.h>
+#include <torch/types.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
 
 #include "core/error.h"
 #include "core/file_util.h"
@@ -236,8 +236,7 @@ ConceptTrainer::ConceptTrainer(const MethodConfig& config, const TrainerOptions&
   }
   if (m.base_model.empty()) fail("texture learn: --depth-model is required");
   m.folder = ModelFolder::open(m.base_model, "", 5);
-  m.base_identity = identify_model(
-      m.base_model); // recorded in concept.json for `paint --concept`
+  m.base_identity = identify_model(m.base_model);  // recorded in concept.json for `paint --concept`
   m.tokenizer.emplace(ClipTokenizer::load(m.folder.tokenizer));
   m.mode = tokenizer_mode_of_folder(m.folder.tokenizer);
   m.text = load_clip_text(m.folder.text_encoder, at::kFloat, m.device);

@@ -211,8 +211,7 @@ TEST(PaintCli, SigkillAfterViewThreeLeavesAConsistentFolderAndResumeMatches) {
   // Resume to the end with nothing but the folder (RUN/run.json, written before
   // the first view, holds the mesh, the models and every option): exactly the
   // uninterrupted atlas, in the checkpoint and in texture.png.
-  const auto resumed =
-      test::run_cli("paint --resume " + shell_quote(killed.string()), 600);
+  const auto resumed = test::run_cli("paint --resume " + shell_quote(killed.string()), 600);
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   const auto a = load_checkpoint(dir / "whole"), b = load_checkpoint(killed);
   ASSERT_TRUE(a && b);

@@ -11,9 +11,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "cli/paint_cli_fixtures.h"
 #include "geometry/procedural_meshes.h"
@@ -26,31 +25,27 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 using test::shell_quote;
 
-int nonempty_lines(const std::string &text) {
+int nonempty_lines(const std::string& text) {
   std::stringstream ss(text);
   std::string line;
   int n = 0;
-  while (std::getline(ss, line))
-    n += !line.empty();
+  while (std::getline(ss, line)) n += !line.empty();
   return n;
 }
 
-std::string canonical_path(const fs::path &p) {
-  return fs::weakly_canonical(fs::absolute(p)).string();
-}
-std::string q(const fs::path &p) { return shell_quote(p.string()); }
+std::string canonical_path(const fs::path& p) { return fs::weakly_canonical(fs::absolute(p)).string(); }
+std::string q(const fs::path& p) { return shell_quote(p.string()); }
 
-json read_json(const fs::path &p) { return json::parse(test::read_text(p)); }
+json read_json(const fs::path& p) { return json::parse(test::read_text(p)); }
 
 TEST(RunStateCli, ResumeAloneEditOfTheRunAndTheOneLineErrors) {
   const fs::path dir = test::temp_dir("run_state_cli_resume");
   const fs::path mesh = dir / "vase.obj", run = dir / "run";
   fs::copy_file(test::source_dir() / "examples" / "vase.obj", mesh);
   const std::string views = "0,60,1.5;180,60,1.5";
-  const std::string first =
-      "paint " + q(mesh) + " --prompt 'a glazed vase' -o " + q(run) +
-      " --config " + q(test::fast_paint_config(dir)) + " --views '" + views +
-      "'" + test::tiny_model_args() + " --turntable-frames 0 -q";
+  const std::string first = "paint " + q(mesh) + " --prompt 'a glazed vase' -o " + q(run) + " --config " +
+                            q(test::fast_paint_config(dir)) + " --views '" + views + "'" + test::tiny_model_args() +
+                            " --turntable-frames 0 -q";
   const auto r1 = test::run_cli(first + " --stop-after 1", 600);
   ASSERT_EQ(r1.exit_code, 0) << r1.err;
 
@@ -61,13 +56,10 @@ TEST(RunStateCli, ResumeAloneEditOfTheRunAndTheOneLineErrors) {
   EXPECT_EQ(m["command"], "paint");
   EXPECT_EQ(m["mesh"]["path"], canonical_path(mesh));
   EXPECT_EQ(m["mesh"]["hash"].get<std::string>().rfind("fnv1a64:", 0), 0u);
-  EXPECT_EQ(m["depth_model"]["folder"],
-            canonical_path(test::cli_tiny_models_dir() / "depth"));
-  EXPECT_EQ(m["inpaint_model"]["folder"],
-            canonical_path(test::cli_tiny_models_dir() / "inpaint"));
+  EXPECT_EQ(m["depth_model"]["folder"], canonical_path(test::cli_tiny_models_dir() / "depth"));
+  EXPECT_EQ(m["inpaint_model"]["folder"], canonical_path(test::cli_tiny_models_dir() / "inpaint"));
   EXPECT_FALSE(m["depth_model"]["weights_hash"].get<std::string>().empty());
-  EXPECT_NE(m["depth_model"]["weights_hash"],
-            m["inpaint_model"]["weights_hash"]);
+  EXPECT_NE(m["depth_model"]["weights_hash"], m["inpaint_model"]["weights_hash"]);
   EXPECT_EQ(m["options"]["turntable_frames"], 0);
   EXPECT_EQ(m["config"]["camera"]["render_size"], 128);
   EXPECT_EQ(m["config"]["guide"]["prompt"], "a glazed vase");
@@ -89,28 +81,22 @@ TEST(RunStateCli, ResumeAloneEditOfTheRunAndTheOneLineErrors) {
   // nothing.
   const fs::path other = dir / "other.obj";
   test::write_text(other, test::read_text(mesh) + "v 0 0 0\n");
-  const std::vector<std::string> conflicts = {
-      "--seed 5",
-      "--steps 3",
-      q(other),
-      "--depth-model " + q(test::cli_tiny_models_dir() / "inpaint"),
-      "--config " + q(dir / "missing.json"),
-      "--up z"};
-  for (const std::string &bad : conflicts) {
+  const std::vector<std::string> conflicts = {"--seed 5",
+                                              "--steps 3",
+                                              q(other),
+                                              "--depth-model " + q(test::cli_tiny_models_dir() / "inpaint"),
+                                              "--config " + q(dir / "missing.json"),
+                                              "--up z"};
+  for (const std::string& bad : conflicts) {
     const auto r = test::run_cli("paint --resume " + q(run) + " " + bad);
     EXPECT_EQ(r.exit_code, 1) << bad;
     EXPECT_EQ(nonempty_lines(r.err), 1) << bad << ": " << r.err;
   }
-  EXPECT_NE(test::run_cli("paint --resume " + q(run) + " --seed 5")
-                .err.find("guide.seed"),
-            std::string::npos);
+  EXPECT_NE(test::run_cli("paint --resume " + q(run) + " --seed 5").err.find("guide.seed"), std::string::npos);
   EXPECT_FALSE(fs::exists(run / "texture.png"));
 
   // Flags equal to the recorded ones are fine; then the run completes.
-  const auto resumed =
-      test::run_cli("paint --resume " + q(run) + " --seed 0 --views '" + views +
-                        "' " + q(mesh),
-                    600);
+  const auto resumed = test::run_cli("paint --resume " + q(run) + " --seed 0 --views '" + views + "' " + q(mesh), 600);
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_TRUE(fs::is_regular_file(run / "texture.png"));
   EXPECT_NE(resumed.out.find("mesh.glb"), std::string::npos) << resumed.out;
@@ -123,30 +109,26 @@ TEST(RunStateCli, ResumeAloneEditOfTheRunAndTheOneLineErrors) {
   // `texture edit` of the run's own outputs: its models and config, with no
   // model flags.
   const fs::path edit = dir / "edit";
-  const auto e1 = test::run_cli(
-      "edit " + q(run / "mesh.obj") + " --texture " + q(run / "texture.png") +
-          " --prompt 'a cracked vase' -o " + q(edit) + " --stop-after 1 -q",
-      600);
+  const auto e1 = test::run_cli("edit " + q(run / "mesh.obj") + " --texture " + q(run / "texture.png") +
+                                    " --prompt 'a cracked vase' -o " + q(edit) + " --stop-after 1 -q",
+                                600);
   ASSERT_EQ(e1.exit_code, 0) << e1.err;
   const json em = read_json(edit / "run.json");
   EXPECT_EQ(em["command"], "edit");
   EXPECT_EQ(em["edit"]["source_run"], canonical_path(run));
   EXPECT_EQ(em["edit"]["texture"], canonical_path(run / "texture.png"));
-  EXPECT_EQ(em["depth_model"]["folder"],
-            canonical_path(test::cli_tiny_models_dir() / "depth"));
+  EXPECT_EQ(em["depth_model"]["folder"], canonical_path(test::cli_tiny_models_dir() / "depth"));
   EXPECT_EQ(em["config"]["camera"]["render_size"],
-            128); // the painted run's config
+            128);  // the painted run's config
   EXPECT_EQ(em["config"]["guide"]["prompt"], "a cracked vase");
   EXPECT_EQ(em["options"]["turntable_frames"],
-            8); // not a model or config: the edit's own
+            8);  // not a model or config: the edit's own
   // ... and it resumes alone, too; a paint --resume of it names the command to
   // use.
   const auto wrong = test::run_cli("paint --resume " + q(edit));
   EXPECT_EQ(wrong.exit_code, 1);
-  EXPECT_NE(wrong.err.find("texture edit --resume"), std::string::npos)
-      << wrong.err;
-  const auto e2 =
-      test::run_cli("edit --resume " + q(edit) + " --turntable-frames 8", 600);
+  EXPECT_NE(wrong.err.find("texture edit --resume"), std::string::npos) << wrong.err;
+  const auto e2 = test::run_cli("edit --resume " + q(edit) + " --turntable-frames 8", 600);
   ASSERT_EQ(e2.exit_code, 0) << e2.err;
   EXPECT_TRUE(fs::is_regular_file(edit / "texture.png"));
 
@@ -158,60 +140,47 @@ TEST(RunStateCli, ResumeAloneEditOfTheRunAndTheOneLineErrors) {
   EXPECT_NE(changed.err.find("has changed"), std::string::npos) << changed.err;
 }
 
-fs::path small_learn_config(const fs::path &dir) {
+fs::path small_learn_config(const fs::path& dir) {
   const auto path = dir / "learn.json";
-  std::ofstream(path)
-      << R"({"transfer": {"dataset_image_size": 64, "dataset_render_size": 96}})"
-      << "\n";
+  std::ofstream(path) << R"({"transfer": {"dataset_image_size": 64, "dataset_render_size": 96}})"
+                      << "\n";
   return path;
 }
 
 TEST(RunStateCli, ConceptPaintsWithItsRecordedBaseModel) {
   const fs::path dir = test::temp_dir("run_state_cli_concept");
   Image texture(16, 16, 3, 0.5f);
-  for (int i = 0; i < 16 * 16; ++i)
-    texture.data[i * 3] = (i / 4) % 2 ? 0.9f : 0.1f;
+  for (int i = 0; i < 16 * 16; ++i) texture.data[i * 3] = (i / 4) % 2 ? 0.9f : 0.1f;
   save_obj((dir / "source.obj").string(), test::uv_sphere(8, 16), &texture);
   save_obj((dir / "target.obj").string(), test::uv_sphere(8, 16), nullptr);
-  const fs::path concept = dir / "concept",
-                 depth = test::cli_tiny_models_dir() / "depth";
+  const fs::path concept = dir / "concept", depth = test::cli_tiny_models_dir() / "depth";
   const auto learn =
-      test::run_cli("learn " + q(dir / "source.obj") + " -o " + q(concept) +
-                        " --depth-model " + q(depth) +
-                        " --images-per-direction 1 --steps 1 -q --config " +
-                        q(small_learn_config(dir)),
+      test::run_cli("learn " + q(dir / "source.obj") + " -o " + q(concept) + " --depth-model " + q(depth) +
+                        " --images-per-direction 1 --steps 1 -q --config " + q(small_learn_config(dir)),
                     300);
   ASSERT_EQ(learn.exit_code, 0) << learn.err;
   const json c = read_json(concept / "concept.json");
   EXPECT_EQ(c["base_model_folder"], canonical_path(depth));
   EXPECT_FALSE(c.value("base_model_weights_hash", "").empty());
 
-  const std::string paint =
-      "paint " + q(dir / "target.obj") + " --concept " + q(concept) +
-      " --prompt 'a <D_v> photo of a <S_texture>' --config " +
-      q(test::fast_paint_config(dir)) + " --inpaint-model " +
-      q(test::cli_tiny_models_dir() / "inpaint") + " --stop-after 0 -q -o ";
+  const std::string paint = "paint " + q(dir / "target.obj") + " --concept " + q(concept) +
+                            " --prompt 'a <D_v> photo of a <S_texture>' --config " + q(test::fast_paint_config(dir)) +
+                            " --inpaint-model " + q(test::cli_tiny_models_dir() / "inpaint") + " --stop-after 0 -q -o ";
   const auto r = test::run_cli(paint + q(dir / "run"), 300);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(read_json(dir / "run" / "run.json")["depth_model"]["folder"],
-            canonical_path(depth));
+  EXPECT_EQ(read_json(dir / "run" / "run.json")["depth_model"]["folder"], canonical_path(depth));
 
   // Another base model (same layout, other weights): a clear error naming the
   // concept.
-  const auto made = test::run_cli("make-tiny-model --kind depth --seed 7 " +
-                                  q(dir / "other-depth"));
+  const auto made = test::run_cli("make-tiny-model --kind depth --seed 7 " + q(dir / "other-depth"));
   ASSERT_EQ(made.exit_code, 0) << made.err;
-  const auto other = test::run_cli(paint + q(dir / "run2") + " --depth-model " +
-                                   q(dir / "other-depth"));
+  const auto other = test::run_cli(paint + q(dir / "run2") + " --depth-model " + q(dir / "other-depth"));
   EXPECT_EQ(other.exit_code, 1);
   EXPECT_EQ(nonempty_lines(other.err), 1) << other.err;
   EXPECT_NE(other.err.find("concept.json"), std::string::npos) << other.err;
   EXPECT_NE(other.err.find("learnt from"), std::string::npos) << other.err;
   // The same model under its own path is fine.
-  EXPECT_EQ(
-      test::run_cli(paint + q(dir / "run3") + " --depth-model " + q(depth), 300)
-          .exit_code,
-      0);
+  EXPECT_EQ(test::run_cli(paint + q(dir / "run3") + " --depth-model " + q(depth), 300).exit_code, 0);
 
   // An old concept without the record: --depth-model's default, as before (not
   // in this cache).
@@ -223,10 +192,8 @@ TEST(RunStateCli, ConceptPaintsWithItsRecordedBaseModel) {
   const auto old = test::run_cli(paint + q(dir / "run4"));
   ::unsetenv("HF_HUB_CACHE");
   EXPECT_EQ(old.exit_code, 1);
-  EXPECT_NE(old.err.find("stabilityai/stable-diffusion-2-depth"),
-            std::string::npos)
-      << old.err;
+  EXPECT_NE(old.err.find("stabilityai/stable-diffusion-2-depth"), std::string::npos) << old.err;
 }
 
-} // namespace
-} // namespace texture
+}  // namespace
+}  // namespace texture

@@ -20,28 +20,23 @@ namespace fs = std::filesystem;
 using test::shell_quote;
 
 constexpr int kN = 1024, kLo = 320,
-              kHi = 704; // the square's UVs: texels [320, 704)^2
+              kHi = 704;  // the square's UVs: texels [320, 704)^2
 
 struct SmallScribbleCli : ::testing::Test {
   void SetUp() override {
-    dir = test::temp_dir(
-        std::string("small_scribble_") +
-        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir = test::temp_dir(std::string("small_scribble_") +
+                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
     // A square facing the first view on the middle of the atlas (about a texel
     // per pixel in the 768 px view), so atlas distance is surface distance.
-    const float lo = static_cast<float>(kLo) / kN,
-                hi = static_cast<float>(kHi) / kN;
-    std::ofstream(dir / "square.obj")
-        << "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n"
-        << "vt " << lo << " " << lo << "\nvt " << hi << " " << lo << "\nvt "
-        << hi << " " << hi << "\nvt " << lo << " " << hi
-        << "\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n";
+    const float lo = static_cast<float>(kLo) / kN, hi = static_cast<float>(kHi) / kN;
+    std::ofstream(dir / "square.obj") << "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n"
+                                      << "vt " << lo << " " << lo << "\nvt " << hi << " " << lo << "\nvt " << hi << " "
+                                      << hi << "\nvt " << lo << " " << hi << "\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n";
     save_png((dir / "atlas.png").string(), test::gradient_atlas(kN));
     atlas = load_image_rgb((dir / "atlas.png").string());
-    std::ofstream(dir / "edit.json")
-        << R"({"camera": {"render_size": 768}, "crop": {"image_size": 64},)"
-        << R"( "guide": {"num_inference_steps": 4, "dtype": "fp32"}})"
-        << "\n";
+    std::ofstream(dir / "edit.json") << R"({"camera": {"render_size": 768}, "crop": {"image_size": 64},)"
+                                     << R"( "guide": {"num_inference_steps": 4, "dtype": "fp32"}})"
+                                     << "\n";
   }
   // The atlas with a red `side` x `side` block at (x0, y0) (row 0 at the top of
   // the PNG).
@@ -49,29 +44,27 @@ struct SmallScribbleCli : ::testing::Test {
     Image s = atlas;
     for (int y = y0; y < y0 + side; ++y)
       for (int x = x0; x < x0 + side; ++x) {
-        float *p = &s.data[(static_cast<size_t>(y) * kN + x) * 3];
+        float* p = &s.data[(static_cast<size_t>(y) * kN + x) * 3];
         p[0] = 1.f, p[1] = 0.f, p[2] = 0.f;
       }
     const fs::path path = dir / "scribble.png";
     save_png(path.string(), s);
     return path;
   }
-  test::CliResult edit(const fs::path &scribble_png) {
-    return test::run_cli(
-        "edit " + shell_quote((dir / "square.obj").string()) + " --texture " +
-            shell_quote((dir / "atlas.png").string()) + " --scribble " +
-            shell_quote(scribble_png.string()) + " --prompt 'a red spot' -o " +
-            shell_quote((dir / "run").string()) + " --config " +
-            shell_quote((dir / "edit.json").string()) +
-            " --views '0,90,1.5' --turntable-frames 0" +
-            test::tiny_model_args(),
-        600);
+  test::CliResult edit(const fs::path& scribble_png) {
+    return test::run_cli("edit " + shell_quote((dir / "square.obj").string()) + " --texture " +
+                             shell_quote((dir / "atlas.png").string()) + " --scribble " +
+                             shell_quote(scribble_png.string()) + " --prompt 'a red spot' -o " +
+                             shell_quote((dir / "run").string()) + " --config " +
+                             shell_quote((dir / "edit.json").string()) + " --views '0,90,1.5' --turntable-frames 0" +
+                             test::tiny_model_args(),
+                         600);
   }
   fs::path dir;
   Image atlas;
 };
 
-float texel_diff(const Image &a, const Image &b, int x, int y) {
+float texel_diff(const Image& a, const Image& b, int x, int y) {
   float d = 0.f;
   for (int c = 0; c < 3; ++c) {
     const size_t i = (static_cast<size_t>(y) * a.width + x) * 3 + c;
@@ -80,8 +73,7 @@ float texel_diff(const Image &a, const Image &b, int x, int y) {
   return d;
 }
 
-TEST_F(SmallScribbleCli,
-       A24TexelScribbleChangesTheTexelsAroundItAndNothingFarFromIt) {
+TEST_F(SmallScribbleCli, A24TexelScribbleChangesTheTexelsAroundItAndNothingFarFromIt) {
   const int x0 = 500, y0 = 500, side = 24;
   const Image scribbled = load_image_rgb(scribble(x0, y0, side).string());
   const auto r = edit(dir / "scribble.png");
@@ -93,31 +85,24 @@ TEST_F(SmallScribbleCli,
   // only by accident.
   int changed = 0, around = 0, around_changed = 0;
   for (int y = y0; y < y0 + side; ++y)
-    for (int x = x0; x < x0 + side; ++x)
-      changed += texel_diff(out, scribbled, x, y) > 2.f / 255.f;
+    for (int x = x0; x < x0 + side; ++x) changed += texel_diff(out, scribbled, x, y) > 2.f / 255.f;
   for (int y = y0 - 10; y < y0 + side + 10; ++y)
     for (int x = x0 - 10; x < x0 + side + 10; ++x) {
-      if (x >= x0 && x < x0 + side && y >= y0 && y < y0 + side)
-        continue;
+      if (x >= x0 && x < x0 + side && y >= y0 && y < y0 + side) continue;
       ++around;
       around_changed += texel_diff(out, scribbled, x, y) > 2.f / 255.f;
     }
-  EXPECT_GE(changed, side * side * 9 / 10)
-      << changed << " of " << side * side << " scribbled texels repainted";
-  EXPECT_GE(around_changed, around * 8 / 10)
-      << around_changed << " of " << around << " texels around it repainted";
+  EXPECT_GE(changed, side * side * 9 / 10) << changed << " of " << side * side << " scribbled texels repainted";
+  EXPECT_GE(around_changed, around * 8 / 10) << around_changed << " of " << around << " texels around it repainted";
   // The masks reach (edit_dilation + mask_dilation + blur_kernel) / 2 = 37
   // pixels, about as many texels, beyond the pixels showing the scribble: 48
   // texels away nothing changes.
   int far = 0;
   for (int y = kLo; y < kHi; ++y)
     for (int x = kLo; x < kHi; ++x) {
-      if (x > x0 - 48 && x < x0 + side + 48 && y > y0 - 48 &&
-          y < y0 + side + 48)
-        continue;
+      if (x > x0 - 48 && x < x0 + side + 48 && y > y0 - 48 && y < y0 + side + 48) continue;
       ++far;
-      ASSERT_LE(texel_diff(out, scribbled, x, y), 1.f / 255.f)
-          << "texel " << x << "," << y << " far from the scribble";
+      ASSERT_LE(texel_diff(out, scribbled, x, y), 1.f / 255.f) << "texel " << x << "," << y << " far from the scribble";
     }
   EXPECT_GT(far, (kHi - kLo) * (kHi - kLo) / 2);
 }
@@ -130,5 +115,5 @@ TEST_F(SmallScribbleCli, AnEditNoViewCanApplySaysSoAndExitsWithCode3) {
   EXPECT_EQ(r.out.find("texture.png"), std::string::npos) << r.out;
 }
 
-} // namespace
-} // namespace texture
+}  // namespace
+}  // namespace texture

@@ -20,19 +20,17 @@ namespace {
 
 // Each view's crop comes back in the colour of its view index.
 class SolidViewGenerator : public ViewGenerator {
-public:
+ public:
   explicit SolidViewGenerator(int size) : size_(size) {}
-  Image generate(const ViewDiffusionInput &input,
-                 const std::function<void(int, int)> &) override {
+  Image generate(const ViewDiffusionInput& input, const std::function<void(int, int)>&) override {
     static const float kColors[2][3] = {{0.f, 0.f, 1.f}, {0.f, 1.f, 0.f}};
-    const float *c = kColors[input.view_index % 2];
+    const float* c = kColors[input.view_index % 2];
     Image out(size_, size_, 3);
-    for (size_t i = 0; i < out.data.size(); ++i)
-      out.data[i] = c[i % 3];
+    for (size_t i = 0; i < out.data.size(); ++i) out.data[i] = c[i % 3];
     return out;
   }
 
-private:
+ private:
   int size_;
 };
 
@@ -42,12 +40,11 @@ struct Quad {
   Eigen::Vector3f p[4];
   float u0, u1, v0, v1;
 };
-Mesh quads_mesh(const std::vector<Quad> &quads) {
+Mesh quads_mesh(const std::vector<Quad>& quads) {
   Mesh m;
-  for (const Quad &q : quads) {
+  for (const Quad& q : quads) {
     const int b = static_cast<int>(m.positions.size());
-    for (int k = 0; k < 4; ++k)
-      m.positions.push_back(q.p[k]);
+    for (int k = 0; k < 4; ++k) m.positions.push_back(q.p[k]);
     m.uvs.push_back({q.u0, q.v0});
     m.uvs.push_back({q.u1, q.v0});
     m.uvs.push_back({q.u1, q.v1});
@@ -72,17 +69,17 @@ MethodConfig edit_config() {
   return c;
 }
 
-Image scribbled(const Image &atlas, int x0, int y0, int w, int h) {
+Image scribbled(const Image& atlas, int x0, int y0, int w, int h) {
   Image s = atlas;
   for (int y = y0; y < y0 + h; ++y)
     for (int x = x0; x < x0 + w; ++x) {
-      float *p = &s.data[(static_cast<size_t>(y) * s.width + x) * 3];
+      float* p = &s.data[(static_cast<size_t>(y) * s.width + x) * 3];
       p[0] = 1.f, p[1] = 0.f, p[2] = 0.f;
     }
   return s;
 }
 
-float texel_diff(const Image &a, const Image &b, int x, int y) {
+float texel_diff(const Image& a, const Image& b, int x, int y) {
   float d = 0.f;
   for (int c = 0; c < 3; ++c) {
     const size_t i = (static_cast<size_t>(y) * a.width + x) * 3 + c;
@@ -91,14 +88,12 @@ float texel_diff(const Image &a, const Image &b, int x, int y) {
   return d;
 }
 
-TEST(SmallScribble,
-     A24TexelScribbleOnA1024AtlasIsRepaintedAndNothingFarFromIt) {
+TEST(SmallScribble, A24TexelScribbleOnA1024AtlasIsRepaintedAndNothingFarFromIt) {
   // A square facing the camera on the middle 384 x 384 texels [320, 704)^2 of
   // the atlas (the rest is other charts' space): atlas distance = surface
   // distance.
   const float lo = 320.f / 1024.f, hi = 704.f / 1024.f;
-  const Mesh mesh = quads_mesh(
-      {{{{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}}, lo, hi, lo, hi}});
+  const Mesh mesh = quads_mesh({{{{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}}, lo, hi, lo, hi}});
   MethodConfig config = edit_config();
   config.camera.views = {{0, 90, 1.5f}};
   SolidViewGenerator generator(config.crop.image_size);
@@ -120,11 +115,8 @@ TEST(SmallScribble,
   // texels around it.
   int scribble_changed = 0, ring_changed = 0;
   for (int y = y0; y < y0 + side; ++y)
-    for (int x = x0; x < x0 + side; ++x)
-      scribble_changed += texel_diff(state.texture, scribble, x, y) > 0.1f;
-  for (int x = x0 - 16; x < x0; ++x)
-    ring_changed +=
-        texel_diff(state.texture, scribble, x, y0 + side / 2) > 0.02f;
+    for (int x = x0; x < x0 + side; ++x) scribble_changed += texel_diff(state.texture, scribble, x, y) > 0.1f;
+  for (int x = x0 - 16; x < x0; ++x) ring_changed += texel_diff(state.texture, scribble, x, y0 + side / 2) > 0.02f;
   EXPECT_EQ(scribble_changed, side * side);
   EXPECT_GE(ring_changed, 12);
   // Nothing far from it: the masks reach (edit_dilation + mask_dilation +
@@ -134,12 +126,9 @@ TEST(SmallScribble,
   int far_texels = 0;
   for (int y = 320; y < 704; ++y)
     for (int x = 320; x < 704; ++x) {
-      if (x > x0 - far && x < x0 + side + far && y > y0 - far &&
-          y < y0 + side + far)
-        continue;
+      if (x > x0 - far && x < x0 + side + far && y > y0 - far && y < y0 + side + far) continue;
       ++far_texels;
-      ASSERT_EQ(texel_diff(state.texture, scribble, x, y), 0.f)
-          << "far texel " << x << "," << y << " changed";
+      ASSERT_EQ(texel_diff(state.texture, scribble, x, y), 0.f) << "far texel " << x << "," << y << " changed";
     }
   EXPECT_GT(far_texels, 384 * 384 / 2);
   const EditTally tally = tally_edits(state.meta);
@@ -152,24 +141,15 @@ TEST(SmallScribble,
 // towards B, sees B at z 0.5: well enough to edit (>= 0.4), yet not better than
 // B's z cache from the first view by the reference's 0.2 (0.5 < 0.34 + 0.2).
 Mesh folded_quads() {
-  const float a = 70.f * static_cast<float>(M_PI) / 180.f, c = std::cos(a),
-              s = std::sin(a);
+  const float a = 70.f * static_cast<float>(M_PI) / 180.f, c = std::cos(a), s = std::sin(a);
   // About a texel per pixel where each quad is seen best: A 96 texels wide, B
   // (half as wide on screen in the second view) 64.
   const float v0 = 300.f / 1024.f, v1 = 700.f / 1024.f;
-  return quads_mesh({{{{-1, -1, 0}, {0, -1, 0}, {0, 1, 0}, {-1, 1, 0}},
-                      416.f / 1024.f,
-                      0.5f,
-                      v0,
-                      v1},
-                     {{{0, -1, 0}, {c, -1, -s}, {c, 1, -s}, {0, 1, 0}},
-                      0.5f,
-                      576.f / 1024.f,
-                      v0,
-                      v1}});
+  return quads_mesh({{{{-1, -1, 0}, {0, -1, 0}, {0, 1, 0}, {-1, 1, 0}}, 416.f / 1024.f, 0.5f, v0, v1},
+                     {{{0, -1, 0}, {c, -1, -s}, {c, 1, -s}, {0, 1, 0}}, 0.5f, 576.f / 1024.f, v0, v1}});
 }
 
-int green_texels_on_b(bool refine_pending, EditTally *tally) {
+int green_texels_on_b(bool refine_pending, EditTally* tally) {
   const Mesh mesh = folded_quads();
   MethodConfig config = edit_config();
   config.trimap.edit_refine_pending = refine_pending;
@@ -184,28 +164,23 @@ int green_texels_on_b(bool refine_pending, EditTally *tally) {
   const Image atlas = test::gradient_atlas(n);
   const Image scribble = scribbled(atlas, 488, 480, 80, 64);
   PaintState state = painter.initial_state(&scribble, &atlas);
-  while (state.next_view < painter.view_count())
-    painter.paint_view(state);
+  while (state.next_view < painter.view_count()) painter.paint_view(state);
   *tally = tally_edits(state.meta);
   int green = 0;
   for (int y = 480; y < 544; ++y)
-    for (int x = 524; x < 564; ++x) { // B's part, away from the fold
-      const float *p =
-          &state.texture.data[(static_cast<size_t>(y) * n + x) * 3];
+    for (int x = 524; x < 564; ++x) {  // B's part, away from the fold
+      const float* p = &state.texture.data[(static_cast<size_t>(y) * n + x) * 3];
       green += p[1] > 0.5f && p[0] < 0.5f;
     }
   return green;
 }
 
-TEST(SmallScribble,
-     AnEditedTexelFirstSeenObliquelyIsRefinedByALaterViewThatSeesItWell) {
+TEST(SmallScribble, AnEditedTexelFirstSeenObliquelyIsRefinedByALaterViewThatSeesItWell) {
   EditTally tally;
   const int green = green_texels_on_b(true, &tally);
-  EXPECT_GT(green, 40 * 64 * 9 / 10)
-      << "the second view (green) did not repaint B's part of the scribble";
+  EXPECT_GT(green, 40 * 64 * 9 / 10) << "the second view (green) did not repaint B's part of the scribble";
   EXPECT_GT(tally.refined(), 0u);
-  EXPECT_EQ(tally.pending, 0u)
-      << "edited texels that a view sees at z >= 0.4 stayed unrefined";
+  EXPECT_EQ(tally.pending, 0u) << "edited texels that a view sees at z >= 0.4 stayed unrefined";
   // The reference's rule alone (edit_refine_pending false) leaves B's part as
   // it was after the first view: this is the case the pending channel exists
   // for.
@@ -213,5 +188,5 @@ TEST(SmallScribble,
   EXPECT_EQ(green_texels_on_b(false, &reference), 0);
 }
 
-} // namespace
-} // namespace texture
+}  // namespace
+}  // namespace texture

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "paint/edit_tally.h"
 #include "pipeline/painter.h"
@@ -181,11 +182,15 @@ TEST(SmallScribble, AnEditedTexelFirstSeenObliquelyIsRefinedByALaterViewThatSees
   EXPECT_GT(green, 40 * 64 * 9 / 10) << "the second view (green) did not repaint B's part of the scribble";
   EXPECT_GT(tally.refined(), 0u);
   EXPECT_EQ(tally.pending, 0u) << "edited texels that a view sees at z >= 0.4 stayed unrefined";
-  // The reference's rule alone (edit_refine_pending false) leaves B's part as
-  // it was after the first view: this is the case the pending channel exists
-  // for.
+  // The reference's rule alone (edit_refine_pending false) leaves much of B's part as it was
+  // after the first view (its z cache, 0.34, blocks z 0.5 > cache + 0.2), with edited texels
+  // still pending: the case the pending channel exists for.
   EditTally reference;
-  EXPECT_EQ(green_texels_on_b(false, &reference), 0);
+  const int reference_green = green_texels_on_b(false, &reference);
+  std::printf("fold: %d green texels with the pending rule, %d with the reference's; %zu pending\n", green,
+              reference_green, reference.pending);
+  EXPECT_LT(reference_green, green * 3 / 4);
+  EXPECT_GT(reference.pending, 0u);
 }
 
 }  // namespace

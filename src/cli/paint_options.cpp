@@ -30,7 +30,11 @@ void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_out
   cmd.add_option("--steps", o.steps, "Diffusion steps (guide.num_inference_steps; PNDM runs steps+1 iterations)");
   cmd.add_option("--guidance", o.guidance, "Classifier-free guidance scale (guide.guidance_scale)");
   cmd.add_option("--scheduler", o.scheduler, "pndm | ddim | dpmsolver++ (guide.scheduler)");
-  cmd.add_option("--views", o.views, "View list 'AZ,POLAR,R;AZ,POLAR,R;...' or a file with one view per line");
+  cmd.add_option("--views", o.views,
+                 "View list 'AZ,POLAR,R;AZ,POLAR,R;...' or a file with one view per line; auto: the schedule, then "
+                 "extra views until the surface is covered (coverage.views)");
+  cmd.add_option("--max-extra-views", o.max_extra_views, "--views auto: at most this many extra views "
+                 "(coverage.max_extra_views, default 6)");
   cmd.add_option("--texture-size", o.texture_size, "Atlas size in texels (atlas.texture_size)");
   cmd.add_option("--render-size", o.render_size, "Render size in pixels (camera.render_size)");
   cmd.add_option("--background", o.background, "Background: an image, or a colour (white, #RRGGBB, R,G,B)");
@@ -118,7 +122,14 @@ MethodConfig resolve_paint_config(const PaintCliOptions& o) {
   if (o.guidance) c.guide.guidance_scale = *o.guidance;
   if (o.texture_size) c.atlas.texture_size = *o.texture_size;
   if (o.render_size) c.camera.render_size = *o.render_size;
-  if (!o.views.empty()) c.camera.views = parse_view_list(o.views);
+  if (o.views == "auto" || o.views == "fixed")
+    c.coverage.views = o.views;
+  else if (!o.views.empty())
+    c.camera.views = parse_view_list(o.views);
+  if (o.max_extra_views) c.coverage.max_extra_views = *o.max_extra_views;
+  if (c.coverage.views != "fixed" && c.coverage.views != "auto")
+    fail("coverage.views '" + c.coverage.views + "': expected fixed or auto");
+  if (c.coverage.max_extra_views < 0 || c.coverage.max_extra_views > 100) fail("--max-extra-views must be in [0, 100]");
 
   parse_paint_mode(c.guide.mode);  // validates
   if (c.projection.solver != "direct" && c.projection.solver != "adam")

@@ -28,7 +28,7 @@ struct PaintCliOptions {
   std::string concept_dir;  // --concept: a folder from `texture learn`
   std::string up = "y";
   std::string background;  // IMAGE path or COLOR
-  std::string views;       // "AZ,POLAR,R;..." or a file with one view per line
+  std::string views;       // "AZ,POLAR,R;..." or a file with one view per line, or auto / fixed
   bool unwrap = false;
   bool no_view_images = false;
   bool quiet = false;
@@ -38,6 +38,7 @@ struct PaintCliOptions {
   std::optional<std::string> prompt, negative_prompt, mode, dtype, solver, scheduler;
   std::optional<long long> seed;
   std::optional<int> steps, texture_size, render_size;
+  std::optional<int> max_extra_views;  // coverage.max_extra_views (--views auto)
   std::optional<float> guidance;
 };
 

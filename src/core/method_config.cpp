@@ -136,6 +136,22 @@ void visit(TransferConfig& c, Visit&& f) {
   f("init_word", c.init_word);
 }
 
+template <typename Visit>
+void visit(CoverageConfig& c, Visit&& f) {
+  f("views", c.views);
+  f("max_extra_views", c.max_extra_views);
+  f("unseen_target", c.unseen_target);
+  f("grazing_target", c.grazing_target);
+  f("grazing_cos", c.grazing_cos);
+  f("grazing_weight", c.grazing_weight);
+  f("face_on_cos", c.face_on_cos);
+  f("face_on_weight", c.face_on_weight);
+  f("min_view_gain", c.min_view_gain);
+  f("samples", c.samples);
+  f("candidate_directions", c.candidate_directions);
+  f("selection_render_size", c.selection_render_size);
+}
+
 template <typename Section>
 nlohmann::json section_to_json(const Section& s) {
   nlohmann::json j = nlohmann::json::object();
@@ -176,11 +192,12 @@ void to_json(nlohmann::json& j, const MethodConfig& c) {
                      {"guide", section_to_json(c.guide)},       {"projection", section_to_json(c.projection)},
                      {"atlas", section_to_json(c.atlas)}};
   j["transfer"] = section_to_json(c.transfer);
+  j["coverage"] = section_to_json(c.coverage);
 }
 
 void from_json(const nlohmann::json& j, MethodConfig& c) {
   if (!j.is_object()) fail("config: the top level must be an object");
-  static const char* sections[] = {"geometry", "camera", "trimap", "crop", "guide", "projection", "atlas", "transfer"};
+  static const char* sections[] = {"geometry", "camera", "trimap", "crop", "guide", "projection", "atlas", "transfer", "coverage"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool known = false;
     for (const char* s : sections) known = known || it.key() == s;
@@ -194,6 +211,7 @@ void from_json(const nlohmann::json& j, MethodConfig& c) {
   section_from_json(j, "projection", c.projection);
   section_from_json(j, "atlas", c.atlas);
   section_from_json(j, "transfer", c.transfer);
+  section_from_json(j, "coverage", c.coverage);
 }
 
 MethodConfig load_method_config(const std::string& path) {

@@ -130,6 +130,23 @@ struct TransferConfig {
   std::string init_word = "texture";    // the word S_texture starts from (--init-word)
 };
 
+// Coverage of the surface by the views (render/coverage.h) and the automatic extra views
+// (render/view_planner.h; issue 18, not in the paper: Text2Tex-style view selection).
+struct CoverageConfig {
+  std::string views = "fixed";   // fixed: camera.views only | auto: then extra views until covered
+  int max_extra_views = 6;       // auto: at most this many views after the schedule
+  float unseen_target = 0.005f;  // auto stops when the unseen area fraction is below this ...
+  float grazing_target = 0.03f;  // ... and the grazing one below this
+  float grazing_cos = 0.5f;      // best view's cos(face normal, view axis) below this = grazing
+  float grazing_weight = 0.4f;   // score of curing grazing area relative to seeing unseen area
+  float face_on_cos = 0.866f;    // tie-break: a view sees not-yet-well-seen area nearly face-on ...
+  float face_on_weight = 0.1f;   // ... scored this much more (prefers the best of equal views)
+  float min_view_gain = 0.0005f;  // auto stops when no candidate gains this much (scored area)
+  int samples = 200000;          // surface samples (at least one per face), area-weighted
+  int candidate_directions = 128;  // Fibonacci directions over the sphere, at each schedule radius
+  int selection_render_size = 256;  // render size of the candidate views' visibility
+};
+
 struct MethodConfig {
   GeometryConfig geometry;
   CameraConfig camera;
@@ -139,6 +156,7 @@ struct MethodConfig {
   ProjectionConfig projection;
   AtlasConfig atlas;
   TransferConfig transfer;
+  CoverageConfig coverage;
 };
 
 void to_json(nlohmann::json& j, const MethodConfig& c);

@@ -1,5 +1,6 @@
 #include "pipeline/paint_run.h"
 
+#include <algorithm>
 #include <cstdio>
 
 #include "atlas/unwrap.h"
@@ -11,6 +12,7 @@
 #include "image/image_io.h"
 #include "io/glb_export.h"
 #include "io/obj_export.h"
+#include "pipeline/run_coverage.h"
 #include "pipeline/run_dir.h"
 #include "pipeline/visuals.h"
 #include "render/camera.h"
@@ -116,11 +118,15 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
   }
   write_text_atomically(job.run_dir / "config.json", method_config_to_string(config) + "\n");
 
-  const int views = painter.view_count();
+  // Coverage of the views (RUN/coverage.json); with --views auto it adds views after the schedule.
+  RunCoverage coverage(prepared.mesh, config, state, job.reference_texture != nullptr, painter);
+  const int planned = static_cast<int>(config.camera.views.size()) +
+                      (coverage.planner().auto_views() ? config.coverage.max_extra_views : 0);
   const int steps = config.guide.num_inference_steps + 1;
-  Progress progress("paint", static_cast<long>(views) * steps, job.quiet);
+  Progress progress("paint", static_cast<long>(std::max(planned, painter.view_count())) * steps, job.quiet);
   double projection_s = 0;
-  while (state.next_view < views) {
+  while (coverage.has_next(state, painter)) {
+    const int views = painter.view_count();
     if (interrupt_requested()) break;
     if (job.stop_after_views >= 0 && state.next_view >= job.stop_after_views) break;
     const int v = state.next_view;
@@ -132,20 +138,25 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
     ViewResult result = painter.paint_view(state, on_step);
     projection_s += result.projection.seconds;
     if (job.save_view_images) save_view_images(job.run_dir, result, state.texture);
+    coverage.record(painter, result.view_index);
     save_checkpoint(job.run_dir, Checkpoint{state, config.guide.seed, fingerprint});
+    coverage.write(job.run_dir);
     ++outcome.views_painted;
     progress.update(static_cast<long>(state.next_view) * steps,
                     "view " + std::to_string(state.next_view) + "/" + std::to_string(views) +
                         (result.skipped ? " (skipped: nothing to edit)" : ""));
   }
-  outcome.complete = state.next_view >= views;
+  outcome.complete = state.next_view >= painter.view_count();
+  coverage.write(job.run_dir);
   if (outcome.complete) {
     write_outputs(prepared, config, painter.finished_texture(state), job);
     progress.finish();
   } else if (!job.quiet) {
-    std::fprintf(stderr, "paint: stopped after view %d of %d; continue with --resume %s\n", state.next_view, views,
+    std::fprintf(stderr, "paint: stopped after view %d of %d; continue with --resume %s\n", state.next_view,
+                 painter.view_count(),
                  job.run_dir.string().c_str());
   }
+  if (!job.quiet) std::fprintf(stderr, "paint: %s\n", coverage.summary().c_str());
   outcome.seconds = seconds_since(start);
   outcome.seconds_by_stage = {{"diffusion", timed.seconds},
                               {"projection", projection_s},

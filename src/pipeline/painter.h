@@ -95,6 +95,11 @@ class Painter {
   Image finished_texture(const PaintState& state) const;
 
   int view_count() const { return static_cast<int>(config_.camera.views.size()); }
+  const ViewSpec& view(int v) const { return config_.camera.views.at(v); }
+  // Appends a view to the schedule (`--views auto`: pipeline/run_coverage.h).
+  void add_view(const ViewSpec& view) { config_.camera.views.push_back(view); }
+  // The rasterisation of the last painted view (coverage measurement reuses it).
+  const RasterFrame& last_frame() const { return frame_; }
   const MethodConfig& config() const { return config_; }
 
  private:

@@ -1,0 +1,61 @@
+#include "render/coverage_report.h"
+
+#include <cstdio>
+
+namespace texture {
+
+nlohmann::json coverage_json(const ViewPlanner& planner) {
+  nlohmann::json views = nlohmann::json::array();
+  int extra = 0;
+  for (const CoverageStep& s : planner.steps()) {
+    extra += s.extra;
+    nlohmann::json v = {{"index", s.index},
+                        {"azimuth_deg", s.view.azimuth_deg},
+                        {"polar_deg", s.view.polar_deg},
+                        {"radius", s.view.radius},
+                        {"direction", s.direction},
+                        {"new_area_fraction", s.new_area_fraction},
+                        {"unseen_fraction", s.unseen_fraction},
+                        {"grazing_fraction", s.grazing_fraction},
+                        {"extra", s.extra}};
+    if (planner.has_region()) {
+      v["region_unseen_fraction"] = s.region_unseen_fraction;
+      v["region_grazing_fraction"] = s.region_grazing_fraction;
+    }
+    views.push_back(v);
+  }
+  nlohmann::json j = {{"unseen_fraction", planner.unseen_fraction()},
+                      {"grazing_fraction", planner.grazing_fraction()},
+                      {"views_mode", planner.auto_views() ? "auto" : "fixed"},
+                      {"extra_views", extra},
+                      {"samples", planner.samples().size()},
+                      {"method", "area-weighted surface samples tested against each view's face-id and depth buffers"},
+                      {"measure_seconds", planner.measure_seconds()},
+                      {"selection_seconds", planner.selection_seconds()},
+                      {"views", views}};
+  if (!planner.stop_reason().empty()) j["stop_reason"] = planner.stop_reason();
+  if (planner.has_region() && !planner.steps().empty())
+    j["region"] = {{"what", "edited texels"},
+                   {"area_fraction", planner.region_area_fraction()},
+                   {"unseen_fraction", planner.steps().back().region_unseen_fraction},
+                   {"grazing_fraction", planner.steps().back().region_grazing_fraction}};
+  return j;
+}
+
+std::string coverage_summary(const ViewPlanner& planner) {
+  int extra = 0;
+  for (const CoverageStep& s : planner.steps()) extra += s.extra;
+  char text[256];
+  std::snprintf(text, sizeof text, "coverage: unseen %.2f%%, grazing %.2f%% of the surface after %zu view(s) (%d extra)",
+                100.0 * planner.unseen_fraction(), 100.0 * planner.grazing_fraction(), planner.steps().size(), extra);
+  std::string out = text;
+  if (planner.has_region() && !planner.steps().empty()) {
+    std::snprintf(text, sizeof text, "; edited area: unseen %.2f%%, grazing %.2f%%",
+                  100.0 * planner.steps().back().region_unseen_fraction,
+                  100.0 * planner.steps().back().region_grazing_fraction);
+    out += text;
+  }
+  return out;
+}
+
+}  // namespace texture

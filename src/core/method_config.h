@@ -142,9 +142,9 @@ struct CoverageConfig {
   float face_on_cos = 0.866f;    // tie-break: a view sees not-yet-well-seen area nearly face-on ...
   float face_on_weight = 0.1f;   // ... scored this much more (prefers the best of equal views)
   float min_view_gain = 0.0005f;  // auto stops when no candidate gains this much (scored area)
-  int samples = 200000;          // surface samples (at least one per face), area-weighted
-  int candidate_directions = 128;  // Fibonacci directions over the sphere, at each schedule radius
-  int selection_render_size = 256;  // render size of the candidate views' visibility
+  int samples = 100000;          // surface samples (at least one per face), area-weighted
+  int candidate_directions = 64;   // Fibonacci directions over the sphere, at each schedule radius
+  int selection_render_size = 128;  // render size of the candidate views' visibility
 };
 
 struct MethodConfig {

@@ -1,8 +1,9 @@
-// The coverage of a set of views as JSON (RUN/coverage.json, `texture views --json`) and as a
-// summary line. Keys: "unseen_fraction", "grazing_fraction" (whole surface, after the last
-// view), "views": [{"index", "azimuth_deg", "polar_deg", "radius", "direction",
-// "new_area_fraction", "unseen_fraction", "grazing_fraction", "extra"}], the settings used
-// and, when the planner has a region (editing), "region" with its own fractions.
+// The coverage of a set of views as JSON (RUN/coverage.json, `texture views
+// --json`) and as a summary line. Keys: "unseen_fraction", "grazing_fraction"
+// (whole surface, after the last view), "views": [{"index", "azimuth_deg",
+// "polar_deg", "radius", "direction", "new_area_fraction", "unseen_fraction",
+// "grazing_fraction", "extra"}], the settings used and, when the planner has a
+// region (editing), "region" with its own fractions.
 #pragma once
 
 #include <string>
@@ -13,8 +14,9 @@
 
 namespace texture {
 
-nlohmann::json coverage_json(const ViewPlanner& planner);
-// "coverage: unseen 1.23%, grazing 4.56% of the surface after 10 views (3 extra)".
-std::string coverage_summary(const ViewPlanner& planner);
+nlohmann::json coverage_json(const ViewPlanner &planner);
+// "coverage: unseen 1.23%, grazing 4.56% of the surface after 10 views (3
+// extra)".
+std::string coverage_summary(const ViewPlanner &planner);
 
-}  // namespace texture
+} // namespace texture

@@ -16,13 +16,13 @@
 namespace texture {
 
 class RunCoverage {
-public:
+ public:
   // `edit_region`: scribble editing; selection and stopping look at the edited
   // texels only (meta channel 1 of `state`). Replays the views [0,
   // state.next_view) into the planner, adding the extra ones to `painter`
   // again.
-  RunCoverage(const Mesh &mesh, const MethodConfig &config,
-              const PaintState &state, bool edit_region, Painter &painter);
+  RunCoverage(const Mesh &mesh, const MethodConfig &config, const PaintState &state, bool edit_region,
+              Painter &painter);
 
   // Whether view state.next_view exists, after asking the planner for one when
   // the schedule is done (auto mode adds it to the painter).
@@ -33,8 +33,8 @@ public:
   std::string summary() const;
   const ViewPlanner &planner() const { return planner_; }
 
-private:
+ private:
   ViewPlanner planner_;
 };
 
-} // namespace texture
+}  // namespace texture

@@ -15,10 +15,9 @@
 // the outer one.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "geometry/mesh.h"
 #include "render/camera.h"
@@ -28,11 +27,10 @@ namespace texture {
 
 struct SurfaceSamples {
   std::vector<Eigen::Vector3f> position;
-  std::vector<Eigen::Vector2f> uv; // (0, 0) when the mesh has no UVs
+  std::vector<Eigen::Vector2f> uv;  // (0, 0) when the mesh has no UVs
   std::vector<std::int32_t> face;
-  std::vector<float> weight; // area share of the whole surface (sums to 1)
-  std::vector<Eigen::Vector3f>
-      face_normal; // per face, unit (zero for degenerate faces)
+  std::vector<float> weight;                 // area share of the whole surface (sums to 1)
+  std::vector<Eigen::Vector3f> face_normal;  // per face, unit (zero for degenerate faces)
   std::size_t size() const { return position.size(); }
 };
 
@@ -46,23 +44,19 @@ struct SampleVisibility {
   std::vector<std::uint64_t> seen;
   std::vector<std::uint64_t> well;
   std::vector<std::uint64_t> face_on;
-  bool test(const std::vector<std::uint64_t> &bits, std::size_t i) const {
-    return (bits[i >> 6] >> (i & 63)) & 1u;
-  }
+  bool test(const std::vector<std::uint64_t> &bits, std::size_t i) const { return (bits[i >> 6] >> (i & 63)) & 1u; }
 };
-SampleVisibility visible_samples(const SurfaceSamples &samples,
-                                 const Camera &camera, const RasterFrame &frame,
+SampleVisibility visible_samples(const SurfaceSamples &samples, const Camera &camera, const RasterFrame &frame,
                                  float grazing_cos, float face_on_cos = 0.866f);
 
 // The running coverage of a set of views, over the whole surface or a region of
 // it (editing: the scribbled texels). Fractions are of the region's area.
 class SurfaceCoverage {
-public:
+ public:
   enum State : std::uint8_t { unseen = 0, grazing = 1, well_seen = 2 };
 
   // `region`: per-sample weight multiplier in [0, 1] (empty = everything).
-  SurfaceCoverage(const SurfaceSamples &samples,
-                  std::vector<float> region = {});
+  SurfaceCoverage(const SurfaceSamples &samples, std::vector<float> region = {});
 
   // Adds one view; returns the area fraction (of the region) it newly saw.
   double add(const SampleVisibility &view);
@@ -71,21 +65,17 @@ public:
   // grazing_weight); area not yet well seen that it sees face-on scores
   // face_on_weight more (of two views that cure the same area, the one that
   // sees it best).
-  double gain(const SampleVisibility &view, double grazing_weight,
-              double face_on_weight = 0) const;
+  double gain(const SampleVisibility &view, double grazing_weight, double face_on_weight = 0) const;
 
   double unseen_fraction() const;
   double grazing_fraction() const;
-  double region_area() const {
-    return region_total_;
-  } // share of the whole surface
+  double region_area() const { return region_total_; }  // share of the whole surface
   const std::vector<std::uint8_t> &states() const { return state_; }
 
-private:
-  std::vector<float>
-      weight_; // sample weight x region, normalised to sum 1 (all 0 if empty)
+ private:
+  std::vector<float> weight_;  // sample weight x region, normalised to sum 1 (all 0 if empty)
   double region_total_ = 0;
   std::vector<std::uint8_t> state_;
 };
 
-} // namespace texture
+}  // namespace texture

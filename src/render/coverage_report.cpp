@@ -29,37 +29,32 @@ nlohmann::json coverage_json(const ViewPlanner &planner) {
                       {"views_mode", planner.auto_views() ? "auto" : "fixed"},
                       {"extra_views", extra},
                       {"samples", planner.samples().size()},
-                      {"method", "area-weighted surface samples tested against "
-                                 "each view's face-id and depth buffers"},
+                      {"method",
+                       "area-weighted surface samples tested against "
+                       "each view's face-id and depth buffers"},
                       {"measure_seconds", planner.measure_seconds()},
                       {"selection_seconds", planner.selection_seconds()},
                       {"views", views}};
-  if (!planner.stop_reason().empty())
-    j["stop_reason"] = planner.stop_reason();
+  if (!planner.stop_reason().empty()) j["stop_reason"] = planner.stop_reason();
   if (planner.has_region() && !planner.steps().empty())
-    j["region"] = {
-        {"what", "edited texels"},
-        {"area_fraction", planner.region_area_fraction()},
-        {"unseen_fraction", planner.steps().back().region_unseen_fraction},
-        {"grazing_fraction", planner.steps().back().region_grazing_fraction}};
+    j["region"] = {{"what", "edited texels"},
+                   {"area_fraction", planner.region_area_fraction()},
+                   {"unseen_fraction", planner.steps().back().region_unseen_fraction},
+                   {"grazing_fraction", planner.steps().back().region_grazing_fraction}};
   return j;
 }
 
 std::string coverage_summary(const ViewPlanner &planner) {
   int extra = 0;
-  for (const CoverageStep &s : planner.steps())
-    extra += s.extra;
+  for (const CoverageStep &s : planner.steps()) extra += s.extra;
   char text[256];
   std::snprintf(text, sizeof text,
                 "coverage: unseen %.2f%%, grazing %.2f%% of the surface after "
                 "%zu view(s) (%d extra)",
-                100.0 * planner.unseen_fraction(),
-                100.0 * planner.grazing_fraction(), planner.steps().size(),
-                extra);
+                100.0 * planner.unseen_fraction(), 100.0 * planner.grazing_fraction(), planner.steps().size(), extra);
   std::string out = text;
   if (planner.has_region() && !planner.steps().empty()) {
-    std::snprintf(text, sizeof text,
-                  "; edited area: unseen %.2f%%, grazing %.2f%%",
+    std::snprintf(text, sizeof text, "; edited area: unseen %.2f%%, grazing %.2f%%",
                   100.0 * planner.steps().back().region_unseen_fraction,
                   100.0 * planner.steps().back().region_grazing_fraction);
     out += text;
@@ -67,4 +62,4 @@ std::string coverage_summary(const ViewPlanner &planner) {
   return out;
 }
 
-} // namespace texture
+}  // namespace texture

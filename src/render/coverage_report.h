@@ -6,9 +6,8 @@
 // region (editing), "region" with its own fractions.
 #pragma once
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "render/view_planner.h"
 
@@ -19,4 +18,4 @@ nlohmann::json coverage_json(const ViewPlanner &planner);
 // extra)".
 std::string coverage_summary(const ViewPlanner &planner);
 
-} // namespace texture
+}  // namespace texture

@@ -30,9 +30,9 @@ struct CoverageStep {
   int index = 0;
   ViewSpec view;
   std::string direction;
-  bool extra = false;           // chosen by the planner (not in camera.views)
-  double new_area_fraction = 0; // of the whole surface, first seen by this view
-  double unseen_fraction = 0;   // of the whole surface, after this view
+  bool extra = false;            // chosen by the planner (not in camera.views)
+  double new_area_fraction = 0;  // of the whole surface, first seen by this view
+  double unseen_fraction = 0;    // of the whole surface, after this view
   double grazing_fraction = 0;
   // The same over the planner's region (editing: the scribbled texels); equal
   // to the above when the region is the whole surface.
@@ -41,7 +41,7 @@ struct CoverageStep {
 };
 
 class ViewPlanner {
-public:
+ public:
   // `mesh`: normalised (as painted), kept by reference. `region`: per-sample
   // weights over planner.samples() that restrict selection and stopping (empty
   // = the whole surface); build it with region_from_texel_mask.
@@ -66,13 +66,9 @@ public:
   const std::vector<CoverageStep> &steps() const { return steps_; }
   double unseen_fraction() const { return whole_.unseen_fraction(); }
   double grazing_fraction() const { return whole_.grazing_fraction(); }
-  const SurfaceCoverage &coverage() const {
-    return whole_;
-  } // per-sample states
+  const SurfaceCoverage &coverage() const { return whole_; }  // per-sample states
   bool has_region() const { return region_.has_value(); }
-  double region_area_fraction() const {
-    return region_ ? region_->region_area() : 1.0;
-  }
+  double region_area_fraction() const { return region_ ? region_->region_area() : 1.0; }
 
   // Seconds spent measuring recorded views and choosing extra views (for the
   // benchmark).
@@ -80,11 +76,9 @@ public:
   double selection_seconds() const { return selection_s_; }
   std::size_t candidate_count() const { return candidates_.size(); }
 
-private:
+ private:
   void build_candidates();
-  const SurfaceCoverage &target_coverage() const {
-    return region_ ? *region_ : whole_;
-  }
+  const SurfaceCoverage &target_coverage() const { return region_ ? *region_ : whole_; }
 
   const Mesh &mesh_;
   MethodConfig config_;
@@ -107,12 +101,10 @@ private:
 // The candidate directions: `count` Fibonacci points over the sphere as
 // (azimuth, polar) in degrees, rounded to 0.1 degree, at each distinct radius
 // of `schedule`.
-std::vector<ViewSpec> candidate_views(const std::vector<ViewSpec> &schedule,
-                                      int count);
+std::vector<ViewSpec> candidate_views(const std::vector<ViewSpec> &schedule, int count);
 
 // Per-sample region weights from a texel mask (channel `channel` of `image` >
 // 0.5, e.g. the meta-texture's edited channel), looked up at each sample's UV.
-std::vector<float> region_from_texel_mask(const SurfaceSamples &samples,
-                                          const Image &image, int channel);
+std::vector<float> region_from_texel_mask(const SurfaceSamples &samples, const Image &image, int channel);
 
-} // namespace texture
+}  // namespace texture

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-
 #include <nlohmann/json.hpp>
 
 #include "core/file_util.h"
@@ -20,15 +19,13 @@ namespace {
 namespace fs = std::filesystem;
 
 class FlatGenerator : public ViewGenerator {
-public:
+ public:
   explicit FlatGenerator(int size) : size_(size) {}
-  Image generate(const ViewDiffusionInput &input,
-                 const std::function<void(int, int)> &) override {
-    return Image(size_, size_, 3,
-                 0.2f + 0.05f * static_cast<float>(input.view_index % 10));
+  Image generate(const ViewDiffusionInput &input, const std::function<void(int, int)> &) override {
+    return Image(size_, size_, 3, 0.2f + 0.05f * static_cast<float>(input.view_index % 10));
   }
 
-private:
+ private:
   int size_;
 };
 
@@ -46,8 +43,7 @@ MethodConfig run_config(const std::string &views) {
 
 PreparedMesh pit() {
   PreparedMesh p;
-  p.mesh =
-      test::pit_box_mesh(Eigen::Vector3f(0.f, 0.25f, 0.f), 0.3f, 0.07f, 0.4f);
+  p.mesh = test::pit_test_mesh();
   return p;
 }
 
@@ -60,9 +56,7 @@ PaintJob quiet_job(const fs::path &dir) {
   return job;
 }
 
-nlohmann::json coverage_of(const fs::path &dir) {
-  return nlohmann::json::parse(read_file_text(dir / "coverage.json"));
-}
+nlohmann::json coverage_of(const fs::path &dir) { return nlohmann::json::parse(read_file_text(dir / "coverage.json")); }
 
 TEST(CoverageRun, FixedScheduleIsPaintedUnchangedAndMeasured) {
   const MethodConfig c = run_config("fixed");
@@ -74,14 +68,12 @@ TEST(CoverageRun, FixedScheduleIsPaintedUnchangedAndMeasured) {
   const auto j = coverage_of(dir);
   ASSERT_EQ(j.at("views").size(), c.camera.views.size());
   for (std::size_t i = 0; i < c.camera.views.size(); ++i) {
-    EXPECT_EQ(j["views"][i]["azimuth_deg"].get<float>(),
-              c.camera.views[i].azimuth_deg);
-    EXPECT_EQ(j["views"][i]["polar_deg"].get<float>(),
-              c.camera.views[i].polar_deg);
+    EXPECT_EQ(j["views"][i]["azimuth_deg"].get<float>(), c.camera.views[i].azimuth_deg);
+    EXPECT_EQ(j["views"][i]["polar_deg"].get<float>(), c.camera.views[i].polar_deg);
     EXPECT_FALSE(j["views"][i]["extra"].get<bool>());
   }
   EXPECT_GT(j.at("unseen_fraction").get<double>(),
-            2 * c.coverage.unseen_target); // the pit
+            2 * c.coverage.unseen_target);  // the pit
   EXPECT_EQ(j.at("views_mode"), "fixed");
 }
 
@@ -89,8 +81,7 @@ TEST(CoverageRun, AutoViewsPaintThePitAndResumeReDerivesThem) {
   const MethodConfig c = run_config("auto");
   FlatGenerator gen(c.crop.image_size);
   const fs::path root = test::temp_dir("coverage-auto");
-  const PaintOutcome whole =
-      run_paint_job(pit(), c, quiet_job(root / "whole"), gen);
+  const PaintOutcome whole = run_paint_job(pit(), c, quiet_job(root / "whole"), gen);
   ASSERT_TRUE(whole.complete);
   const auto j = coverage_of(root / "whole");
   const int extra = j.at("extra_views").get<int>();
@@ -117,8 +108,7 @@ TEST(CoverageRun, AutoViewsPaintThePitAndResumeReDerivesThem) {
     EXPECT_EQ(r["views"][i]["azimuth_deg"], j["views"][i]["azimuth_deg"]) << i;
     EXPECT_EQ(r["views"][i]["polar_deg"], j["views"][i]["polar_deg"]) << i;
   }
-  const auto a = load_checkpoint(root / "whole"),
-             b = load_checkpoint(root / "resumed");
+  const auto a = load_checkpoint(root / "whole"), b = load_checkpoint(root / "resumed");
   ASSERT_TRUE(a && b);
   EXPECT_EQ(a->state.texture.data, b->state.texture.data);
 }
@@ -135,8 +125,7 @@ TEST(CoverageRun, ScribbleEditReachesTheScribbledTexels) {
   // Cell 13 of the 4 x 4 UV grid: u in [0.25, 0.5], v in [0.75, 1] (rows from
   // the top).
   for (int y = 2; y < n / 4 - 2; ++y)
-    for (int x = n / 4 + 2; x < n / 2 - 2; ++x)
-      scribble.data[(static_cast<std::size_t>(y) * n + x) * 3] = 1.f;
+    for (int x = n / 4 + 2; x < n / 2 - 2; ++x) scribble.data[(static_cast<std::size_t>(y) * n + x) * 3] = 1.f;
   PaintJob job = quiet_job(test::temp_dir("coverage-edit") / "run");
   job.painter.trimap_mode = TrimapMode::scribble_edit;
   job.initial_texture = &scribble;
@@ -146,11 +135,10 @@ TEST(CoverageRun, ScribbleEditReachesTheScribbledTexels) {
   ASSERT_TRUE(j.contains("region"));
   EXPECT_GE(j.at("extra_views").get<int>(), 1);
   EXPECT_GT(j["views"][10]["polar_deg"].get<float>(), 160.f);
-  EXPECT_LE(j["region"]["unseen_fraction"].get<double>(),
-            c.coverage.unseen_target);
+  EXPECT_LE(j["region"]["unseen_fraction"].get<double>(), c.coverage.unseen_target);
   EXPECT_GT(j["views"][9]["region_unseen_fraction"].get<double>(),
-            0.5); // fixed views miss the ceiling
+            0.5);  // fixed views miss the ceiling
 }
 
-} // namespace
-} // namespace texture
+}  // namespace
+}  // namespace texture

@@ -1,13 +1,14 @@
 // Coverage of the surface by views and the automatic extra views (issue 18).
 // Expected values come from geometry (which cube faces a camera sees, at what
 // angle; the shadow of one plate on another), not from the code under test.
+#include "render/coverage.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "core/error.h"
 #include "render/camera.h"
-#include "render/coverage.h"
 #include "render/coverage_report.h"
 #include "render/coverage_test_meshes.h"
 #include "render/rasterizer.h"
@@ -18,18 +19,15 @@ namespace {
 
 MethodConfig centred_config(int render_size = 256) {
   MethodConfig c;
-  c.camera.look_at = {
-      0.f, 0.f, 0.f}; // the eye orbits the origin: views straight at the cube
+  c.camera.look_at = {0.f, 0.f, 0.f};  // the eye orbits the origin: views straight at the cube
   c.camera.render_size = render_size;
   c.coverage.samples = 60000;
   return c;
 }
 
-ViewPlanner planner_with(const Mesh &mesh, const MethodConfig &c,
-                         const std::vector<ViewSpec> &views) {
+ViewPlanner planner_with(const Mesh &mesh, const MethodConfig &c, const std::vector<ViewSpec> &views) {
   ViewPlanner p(mesh, c);
-  for (const ViewSpec &v : views)
-    p.record(v);
+  for (const ViewSpec &v : views) p.record(v);
   return p;
 }
 
@@ -38,22 +36,19 @@ TEST(SurfaceSamples, CoverEveryFaceAndWeighByArea) {
   const SurfaceSamples s = sample_surface(cube, 1000);
   std::vector<double> per_face(cube.faces.size(), 0.0);
   double total = 0;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    per_face[s.face[i]] += s.weight[i], total += s.weight[i];
+  for (std::size_t i = 0; i < s.size(); ++i) per_face[s.face[i]] += s.weight[i], total += s.weight[i];
   EXPECT_NEAR(total, 1.0, 1e-5);
-  for (double w : per_face)
-    EXPECT_NEAR(w, 1.0 / cube.faces.size(), 1e-6); // all triangles equal
+  for (double w : per_face) EXPECT_NEAR(w, 1.0 / cube.faces.size(), 1e-6);  // all triangles equal
   EXPECT_GE(s.size(), 900u);
   EXPECT_GE(sample_surface(cube, 1).size(),
-            cube.faces.size()); // never fewer than one per face
+            cube.faces.size());  // never fewer than one per face
 }
 
 // Looking straight at the +z face: it is seen face-on, the other five not at
 // all.
 TEST(Coverage, CubeSeenFaceOnShowsOneFace) {
   const MethodConfig c = centred_config();
-  const ViewPlanner p = planner_with(
-      test::cube_mesh(Eigen::Vector3f::Zero(), 0.3f), c, {{0, 90, 1.5f}});
+  const ViewPlanner p = planner_with(test::cube_mesh(Eigen::Vector3f::Zero(), 0.3f), c, {{0, 90, 1.5f}});
   EXPECT_NEAR(p.unseen_fraction(), 5.0 / 6.0, 0.004);
   EXPECT_NEAR(p.grazing_fraction(), 0.0, 0.001);
   EXPECT_NEAR(p.steps()[0].new_area_fraction, 1.0 / 6.0, 0.004);
@@ -72,14 +67,13 @@ TEST(Coverage, CubeFromAnAngleIsGrazingUntilAFaceOnView) {
   p.record({0, 90, 1.5f});
   EXPECT_NEAR(p.unseen_fraction(), 4.0 / 6.0, 0.004);
   EXPECT_NEAR(p.grazing_fraction(), 0.0,
-              0.004); // the face-on view's silhouette pixels
+              0.004);  // the face-on view's silhouette pixels
   EXPECT_NEAR(p.steps()[1].new_area_fraction, 0.0, 0.002);
   // The grazing threshold is the config's: at 0.3 the +z face seen at cos 0.34
   // counts as well seen.
   MethodConfig loose = c;
   loose.coverage.grazing_cos = 0.3f;
-  EXPECT_NEAR(planner_with(cube, loose, {{70, 90, 1.5f}}).grazing_fraction(),
-              0.0, 0.002);
+  EXPECT_NEAR(planner_with(cube, loose, {{70, 90, 1.5f}}).grazing_fraction(), 0.0, 0.002);
 }
 
 // Occlusion counts: a 0.5 x 0.5 plate 0.2 in front of a 1 x 1 plate hides the
@@ -88,12 +82,10 @@ TEST(Coverage, CubeFromAnAngleIsGrazingUntilAFaceOnView) {
 TEST(Coverage, OccludedAreaIsUnseen) {
   const MethodConfig c = centred_config(512);
   auto plate = [](float half, float z) {
-    return test::Quad{
-        Eigen::Vector3f(-half, -half, z), Eigen::Vector3f(half, -half, z),
-        Eigen::Vector3f(half, half, z), Eigen::Vector3f(-half, half, z)};
+    return test::Quad{Eigen::Vector3f(-half, -half, z), Eigen::Vector3f(half, -half, z), Eigen::Vector3f(half, half, z),
+                      Eigen::Vector3f(-half, half, z)};
   };
-  const Mesh mesh =
-      test::mesh_from_quads({plate(0.5f, 0.f), plate(0.25f, 0.2f)}, 8);
+  const Mesh mesh = test::mesh_from_quads({plate(0.5f, 0.f), plate(0.25f, 0.2f)}, 8);
   const ViewPlanner p = planner_with(mesh, c, {{0, 90, 1.5f}});
   const double shadow = std::pow(0.5 * 1.5 / 1.3, 2.0);
   // Tolerance: samples within a pixel of the shadow's edge count as seen
@@ -105,17 +97,14 @@ TEST(Coverage, OccludedAreaIsUnseen) {
 std::vector<ViewSpec> extra_views(const ViewPlanner &p) {
   std::vector<ViewSpec> out;
   for (const CoverageStep &s : p.steps())
-    if (s.extra)
-      out.push_back(s.view);
+    if (s.extra) out.push_back(s.view);
   return out;
 }
 
 ViewPlanner plan(const Mesh &mesh, const MethodConfig &c) {
   ViewPlanner p(mesh, c);
-  for (const ViewSpec &v : c.camera.views)
-    p.record(v);
-  while (const auto v = p.next_extra_view())
-    p.record(*v);
+  for (const ViewSpec &v : c.camera.views) p.record(v);
+  while (const auto v = p.next_extra_view()) p.record(*v);
   return p;
 }
 
@@ -126,10 +115,7 @@ MethodConfig pit_config() {
   return c;
 }
 
-Mesh pit_mesh() {
-  return test::pit_box_mesh(Eigen::Vector3f(0.f, 0.25f, 0.f), 0.3f, 0.07f,
-                            0.4f);
-}
+Mesh pit_mesh() { return test::pit_test_mesh(); }
 
 // The pit's ceiling and upper walls are out of sight of the 10 fixed views;
 // auto views reach them and bring the unseen area under its target with at most
@@ -140,7 +126,7 @@ TEST(ViewPlanner, AutoViewsSeeIntoAPitTheFixedScheduleMisses) {
   const ViewPlanner before = plan(mesh, fixed);
   EXPECT_GT(before.unseen_fraction(), 2 * fixed.coverage.unseen_target);
   EXPECT_EQ(before.steps().size(),
-            fixed.camera.views.size()); // fixed: nothing added
+            fixed.camera.views.size());  // fixed: nothing added
   EXPECT_TRUE(extra_views(before).empty());
 
   MethodConfig automatic = fixed;
@@ -152,8 +138,7 @@ TEST(ViewPlanner, AutoViewsSeeIntoAPitTheFixedScheduleMisses) {
   EXPECT_LE(static_cast<int>(added.size()), automatic.coverage.max_extra_views);
   // The fixed views come first, unchanged.
   for (std::size_t i = 0; i < fixed.camera.views.size(); ++i) {
-    EXPECT_EQ(after.steps()[i].view.azimuth_deg,
-              fixed.camera.views[i].azimuth_deg);
+    EXPECT_EQ(after.steps()[i].view.azimuth_deg, fixed.camera.views[i].azimuth_deg);
     EXPECT_EQ(after.steps()[i].view.polar_deg, fixed.camera.views[i].polar_deg);
     EXPECT_FALSE(after.steps()[i].extra);
   }
@@ -185,10 +170,8 @@ TEST(ViewPlanner, StopsWhenTargetsAreMet) {
   c.coverage.views = "auto";
   const ViewPlanner p = plan(test::cube_mesh(Eigen::Vector3f::Zero(), 0.3f), c);
   EXPECT_LT(p.unseen_fraction(), 0.005);
-  EXPECT_TRUE(extra_views(p).empty())
-      << coverage_summary(p) << " / " << p.stop_reason();
-  EXPECT_NE(p.stop_reason().find("targets met"), std::string::npos)
-      << p.stop_reason();
+  EXPECT_TRUE(extra_views(p).empty()) << coverage_summary(p) << " / " << p.stop_reason();
+  EXPECT_NE(p.stop_reason().find("targets met"), std::string::npos) << p.stop_reason();
 }
 
 // Editing: with a region (the cube's -y face) the planner looks for views of
@@ -201,46 +184,38 @@ TEST(ViewPlanner, RegionRestrictsTheChoiceToItsArea) {
   const Mesh cube = test::cube_mesh(Eigen::Vector3f::Zero(), 0.3f);
   ViewPlanner p(cube, c);
   std::vector<float> region(p.samples().size(), 0.f);
-  for (std::size_t i = 0; i < region.size(); ++i)
-    region[i] = p.samples().position[i].y() < -0.2999f;
+  for (std::size_t i = 0; i < region.size(); ++i) region[i] = p.samples().position[i].y() < -0.2999f;
   p.set_region(region);
   p.record(c.camera.views[0]);
   const auto v = p.next_extra_view();
   ASSERT_TRUE(v);
-  EXPECT_GT(
-      v->polar_deg,
-      148.f); // looks up at the bottom face, nearly face-on (cos >= 0.866)
+  EXPECT_GT(v->polar_deg,
+            148.f);  // looks up at the bottom face, nearly face-on (cos >= 0.866)
   p.record(*v);
   EXPECT_LT(p.steps().back().region_unseen_fraction, 0.01);
   EXPECT_NEAR(p.region_area_fraction(), 1.0 / 6.0, 0.002);
 }
 
 TEST(ViewPlanner, FibonacciCandidatesAtEveryScheduleRadius) {
-  const auto views =
-      candidate_views({{0, 60, 1.5f}, {10, 60, 1.2f}, {20, 60, 1.5f}}, 50);
+  const auto views = candidate_views({{0, 60, 1.5f}, {10, 60, 1.2f}, {20, 60, 1.5f}}, 50);
   ASSERT_EQ(views.size(), 100u);
   double mean_y = 0;
-  for (int i = 0; i < 50; ++i)
-    mean_y += std::cos(views[i].polar_deg * 3.14159265 / 180.0);
+  for (int i = 0; i < 50; ++i) mean_y += std::cos(views[i].polar_deg * 3.14159265 / 180.0);
   EXPECT_NEAR(mean_y / 50, 0.0,
-              0.01); // evenly over the sphere, not one hemisphere
+              0.01);  // evenly over the sphere, not one hemisphere
   EXPECT_EQ(views[0].radius, 1.5f);
   EXPECT_EQ(views[50].radius, 1.2f);
 }
 
 TEST(ViewPlanner, ReportHasTheDocumentedKeys) {
   MethodConfig c = centred_config();
-  const ViewPlanner p = planner_with(
-      test::cube_mesh(Eigen::Vector3f::Zero(), 0.3f), c, {{0, 90, 1.5f}});
+  const ViewPlanner p = planner_with(test::cube_mesh(Eigen::Vector3f::Zero(), 0.3f), c, {{0, 90, 1.5f}});
   const nlohmann::json j = coverage_json(p);
-  EXPECT_NEAR(j.at("unseen_fraction").get<double>(), p.unseen_fraction(),
-              1e-12);
-  EXPECT_NEAR(j.at("grazing_fraction").get<double>(), p.grazing_fraction(),
-              1e-12);
+  EXPECT_NEAR(j.at("unseen_fraction").get<double>(), p.unseen_fraction(), 1e-12);
+  EXPECT_NEAR(j.at("grazing_fraction").get<double>(), p.grazing_fraction(), 1e-12);
   const auto &v = j.at("views").at(0);
-  for (const char *key :
-       {"index", "azimuth_deg", "polar_deg", "radius", "new_area_fraction",
-        "unseen_fraction", "grazing_fraction", "extra"})
+  for (const char *key : {"index", "azimuth_deg", "polar_deg", "radius", "new_area_fraction", "unseen_fraction",
+                          "grazing_fraction", "extra"})
     EXPECT_TRUE(v.contains(key)) << key;
   EXPECT_EQ(v.at("extra").get<bool>(), false);
 }
@@ -252,5 +227,5 @@ TEST(ViewPlanner, RejectsABadConfig) {
   EXPECT_THROW(ViewPlanner(cube, c), Error);
 }
 
-} // namespace
-} // namespace texture
+}  // namespace
+}  // namespace texture

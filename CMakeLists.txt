@@ -79,8 +79,22 @@ texture_module(paint TORCH DEPS texture_render texture_atlas texture_io)
 # ICU: Unicode categories, case mapping and NFC for the CLIP tokenizer's text cleaning.
 find_package(ICU REQUIRED COMPONENTS uc)
 texture_module(diffusion TORCH DEPS texture_core texture_image texture_io ICU::uc)
+# report: RUN/report.html (three.js viewer, views, facts), summary.json; torch-free. The page
+# embeds three.js and Chart.js from Debian's libjs-three / libjs-chart.js (scripts/install-deps.sh);
+# their folders are found here and can be overridden at run time ($TEXTURE_THREE_DIR, $TEXTURE_CHARTJS_DIR).
+find_path(TEXTURE_THREE_DIR three.min.js PATHS /usr/share/javascript/three NO_DEFAULT_PATH)
+find_path(TEXTURE_CHARTJS_DIR chart.min.js PATHS /usr/share/javascript/chart.js NO_DEFAULT_PATH)
+if(NOT TEXTURE_THREE_DIR OR NOT TEXTURE_CHARTJS_DIR)
+  message(WARNING "libjs-three / libjs-chart.js not found: report pages fail until they are installed (scripts/install-deps.sh)")
+endif()
+texture_module(report DEPS texture_io texture_render)
+foreach(lib THREE CHARTJS)
+  if(TEXTURE_${lib}_DIR)
+    target_compile_definitions(texture_report PRIVATE TEXTURE_${lib}_DIR="${TEXTURE_${lib}_DIR}")
+  endif()
+endforeach()
 # pipeline: the painting / editing loop that joins paint and diffusion.
-texture_module(pipeline TORCH DEPS texture_paint texture_diffusion)
+texture_module(pipeline TORCH DEPS texture_paint texture_diffusion texture_report)
 texture_module(transfer TORCH DEPS texture_pipeline)
 
 # The CLI: each src/cli/*.cpp registers its own subcommands (see src/cli/registry.h), so the

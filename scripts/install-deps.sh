@@ -21,6 +21,9 @@ packages=(
   libcgal-demo          # real meshes (data/meshes) for integration tests and benchmarks
   python3 python3-numpy python3-pil  # ../shared/tools checkers
   nodejs npm            # the Khronos glTF validator (npm package gltf-validator)
+  libjs-three           # three.js r111 + OrbitControls, embedded into RUN/report.html (report/)
+  libjs-chart.js        # Chart.js, the loss curve of `texture learn`'s report
+  chromium              # headless browser test of the report page (tests/cli/report_browser_test.cpp)
 )
 
 SUDO=""

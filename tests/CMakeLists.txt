@@ -35,7 +35,7 @@ function(texture_tests layer)
                        PROPERTIES TIMEOUT 900 LABELS ${layer} ENVIRONMENT "${TEXTURE_TEST_ENV}")
 endfunction()
 
-foreach(layer core image geometry io atlas render paint diffusion pipeline transfer)
+foreach(layer core image geometry io atlas render report paint diffusion pipeline transfer)
   texture_tests(${layer})
 endforeach()
 

@@ -15,6 +15,7 @@
 #include "diffusion/runtime.h"
 #include "transfer/dataset.h"
 #include "transfer/trainer.h"
+#include "cli/learn_report.h"
 
 namespace texture::cli {
 namespace {
@@ -75,6 +76,7 @@ void run(const LearnArgs& a) {
     std::fprintf(stderr, ", from step %lld to %lld\n", static_cast<long long>(trainer.steps_done()), steps);
   }
   const TrainReport r = trainer.train(examples, steps);
+  record_training_report(a.out, dataset, r, a.quiet);  // losses.json, contact sheet, report.html
   if (r.interrupted) {
     std::fprintf(stderr, "learn: interrupted at step %lld; continue with --resume\n", static_cast<long long>(r.steps_done));
     return;

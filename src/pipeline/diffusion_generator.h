@@ -34,7 +34,7 @@ class DiffusionViewGenerator : public ViewGenerator {
   // Wall seconds so far by part: "load", "text_encoder", "unet_loop" (the UNet calls with
   // blending and scheduler steps), "vae" (encodes + decodes), "sampling_other" (crop
   // tensors, depth preparation, noise draws).
-  std::map<std::string, double> seconds_by_part() const;
+  std::map<std::string, double> seconds_by_part() const override;
 
  private:
   struct Impl;

@@ -12,6 +12,7 @@
 #include "io/glb_export.h"
 #include "io/obj_export.h"
 #include "pipeline/run_dir.h"
+#include "pipeline/run_record.h"
 #include "pipeline/visuals.h"
 #include "render/camera.h"
 #include "render/rasterizer.h"
@@ -53,6 +54,7 @@ class TimedGenerator : public ViewGenerator {
     seconds += seconds_since(t0);
     return out;
   }
+  std::map<std::string, double> seconds_by_part() const override { return inner_.seconds_by_part(); }
   double seconds = 0;
 
  private:
@@ -120,6 +122,13 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
   const int steps = config.guide.num_inference_steps + 1;
   Progress progress("paint", static_cast<long>(views) * steps, job.quiet);
   double projection_s = 0;
+  auto stages = [&] {
+    const double total = seconds_since(start);
+    return std::map<std::string, double>{
+        {"diffusion", timed.seconds}, {"projection", projection_s}, {"other", total - timed.seconds - projection_s}};
+  };
+  RunRecorder recorder(job.run_dir, prepared.mesh, state.next_view, job.quiet,  // summary.json, report.html
+                      job.painter.trimap_mode == TrimapMode::generation ? "paint" : "edit");
   while (state.next_view < views) {
     if (interrupt_requested()) break;
     if (job.stop_after_views >= 0 && state.next_view >= job.stop_after_views) break;
@@ -129,10 +138,15 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
                       "view " + std::to_string(v + 1) + "/" + std::to_string(views) + " step " + std::to_string(i) +
                           "/" + std::to_string(n));
     };
+    const auto view_start = SteadyClock::now();
+    const double diffusion_before = timed.seconds;
     ViewResult result = painter.paint_view(state, on_step);
     projection_s += result.projection.seconds;
     if (job.save_view_images) save_view_images(job.run_dir, result, state.texture);
     save_checkpoint(job.run_dir, Checkpoint{state, config.guide.seed, fingerprint});
+    recorder.view_done(v, seconds_since(view_start), timed.seconds - diffusion_before, result.projection.seconds,
+                       result.skipped);
+    recorder.write(false, seconds_since(start), stages(), timed.seconds_by_part(), &state.texture);
     ++outcome.views_painted;
     progress.update(static_cast<long>(state.next_view) * steps,
                     "view " + std::to_string(state.next_view) + "/" + std::to_string(views) +
@@ -147,9 +161,9 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
                  job.run_dir.string().c_str());
   }
   outcome.seconds = seconds_since(start);
-  outcome.seconds_by_stage = {{"diffusion", timed.seconds},
-                              {"projection", projection_s},
-                              {"other", outcome.seconds - timed.seconds - projection_s}};
+  outcome.seconds_by_stage = stages();
+  recorder.write(outcome.complete, outcome.seconds, outcome.seconds_by_stage, timed.seconds_by_part(),
+                 outcome.complete ? nullptr : &state.texture);
   return outcome;
 }
 

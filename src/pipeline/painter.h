@@ -6,6 +6,7 @@
 #include <array>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 
 #include "core/method_config.h"
@@ -45,6 +46,9 @@ class ViewGenerator {
   // The painted crop, image_size x image_size, 3 channels in [0, 1]. `on_step(i, n)` reports
   // sampling progress.
   virtual Image generate(const ViewDiffusionInput& input, const std::function<void(int, int)>& on_step) = 0;
+  // Wall seconds so far by part of the generator (summary.json's "diffusion_parts"); empty
+  // when the generator does not split its time.
+  virtual std::map<std::string, double> seconds_by_part() const { return {}; }
 };
 
 // The state that survives between views (and in checkpoints).

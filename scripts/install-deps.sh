@@ -23,7 +23,7 @@ packages=(
   nodejs npm            # the Khronos glTF validator (npm package gltf-validator)
   libjs-three           # three.js r111 + OrbitControls, embedded into RUN/report.html (report/)
   libjs-chart.js        # Chart.js, the loss curve of `texture learn`'s report
-  chromium              # headless browser test of the report page (tests/cli/report_browser_test.cpp)
+  chromium              # headless browser test of the report page (tests/report/report_browser_test.cpp)
 )
 
 SUDO=""

@@ -255,7 +255,8 @@ const char *page_script() {
   var list = document.getElementById('view-list'), detail = document.getElementById('view-detail');
   var names = [['render', 'render'], ['trimap', 'trimap overlay'], ['input', 'diffusion input'],
                ['output', 'diffusion output'], ['atlas', 'atlas after']];
-  function selectView(i) {
+  function selectView(i) { showView(i, true); }
+  function showView(i, moveCamera) {
     var v = D.views[i];
     Array.prototype.forEach.call(list.children, function (b, j) { b.className = j === i ? 'sel' : ''; });
     detail.innerHTML = '';
@@ -269,7 +270,7 @@ const char *page_script() {
       f.appendChild(el('figcaption', {}, n[1]));
       detail.appendChild(f);
     });
-    if (window.textureViewer && !solo) window.textureViewer.setView(v.azimuth, v.polar, v.radius);
+    if (moveCamera && window.textureViewer && !solo) window.textureViewer.setView(v.azimuth, v.polar, v.radius);
   }
   (D.views || []).forEach(function (v, i) {
     var b = el('button', {}, String(v.index) + (v.direction ? ' ' + v.direction : ''));
@@ -277,6 +278,7 @@ const char *page_script() {
     list.appendChild(b);
   });
   if (!(D.views || []).length) document.getElementById('views').style.display = 'none';
+  else if (!solo) showView(Math.max(0, D.views.filter(function (v) { return v.painted; }).length - 1), false);
 
   // ---- learn: contact sheet and loss curve (Chart.js) -------------------------------------
   var learn = document.getElementById('learn');

@@ -1,6 +1,6 @@
 // report/: base64, the mesh payload (corners, UV seams), summaries and the run
 // report page of folders with only some of their files; the missing-library
-// error. The browser checks are in tests/cli/report_browser_test.cpp.
+// error. The browser checks are in tests/report/report_browser_test.cpp.
 #include <gtest/gtest.h>
 
 #include <cstdlib>

@@ -222,10 +222,11 @@ TEST_F(ReportInBrowser, PageOfATinyRunLoadsWithoutErrors) {
   EXPECT_EQ(body_attribute(r.out, "data-errors"), "0") << r.out.substr(0, 2000);
   EXPECT_TRUE(console_errors(r.err).empty()) << r.err;
   // Every painted view is listed (10 buttons) and the facts name the prompt.
-  EXPECT_EQ(std::distance(std::sregex_iterator(r.out.begin(), r.out.end(),
-                                               std::regex("<button")),
-                          std::sregex_iterator()),
-            10);
+  const std::regex button("<button");
+  EXPECT_EQ(
+      std::distance(std::sregex_iterator(r.out.begin(), r.out.end(), button),
+                    std::sregex_iterator()),
+      10);
   EXPECT_NE(r.out.find("a blue vase"), std::string::npos);
   std::printf("report.html: %.2f MB, chromium --dump-dom %.2f s\n",
               html.size() / 1e6, r.seconds);
@@ -233,7 +234,7 @@ TEST_F(ReportInBrowser, PageOfATinyRunLoadsWithoutErrors) {
   // The README's screenshot (docs/images/report.png) comes from here.
   const fs::path shot = *dir_ / "report.png";
   const auto s = chromium("--screenshot=" + shell_quote(shot.string()),
-                          file_url(page), *dir_, 1100);
+                          file_url(page), *dir_, 1280);
   EXPECT_EQ(s.exit_code, 0) << s.err;
   EXPECT_TRUE(fs::is_regular_file(shot));
   if (const char *u = std::getenv("TEXTURE_UPDATE_DOCS");

@@ -134,6 +134,13 @@ void visit(TransferConfig& c, Visit&& f) {
   f("max_train_steps", c.max_train_steps);
   f("texture_token", c.texture_token);
   f("init_word", c.init_word);
+  f("photo_saliency_threshold", c.photo_saliency_threshold);
+  f("photo_mask_min_coverage", c.photo_mask_min_coverage);
+  f("photo_mask_max_coverage", c.photo_mask_max_coverage);
+  f("photo_scale_min", c.photo_scale_min);
+  f("photo_scale_max", c.photo_scale_max);
+  f("photo_crop_probability", c.photo_crop_probability);
+  f("photo_crop_min", c.photo_crop_min);
 }
 
 template <typename Section>

@@ -128,6 +128,15 @@ struct TransferConfig {
   int max_train_steps = 10000;          // the reference's training length
   std::string texture_token = "<S_texture>";  // the concept token S; view tokens are <front> ...
   std::string init_word = "texture";    // the word S_texture starts from (--init-word)
+  // The data set from photos (transfer/photo_dataset.h, METHOD.md s5 "From images"): the object
+  // cut out, the paper's scale / crop augmentations, pasted on a random solid colour.
+  float photo_saliency_threshold = 0.5f;   // saliency > this is the object (its largest component)
+  float photo_mask_min_coverage = 0.001f;  // a mask below this fraction of the frame is empty: skipped
+  float photo_mask_max_coverage = 0.98f;   // above it the mask is the whole frame: skipped
+  float photo_scale_min = 0.5f;            // scale: object size relative to the painting's crop
+  float photo_scale_max = 1.0f;            //   framing (crop.crop_scale), uniform in [min, max]
+  float photo_crop_probability = 0.5f;     // crop: with this probability a random square part of
+  float photo_crop_min = 0.6f;             //   side in [photo_crop_min, 1] of the frame is zoomed in
 };
 
 struct MethodConfig {

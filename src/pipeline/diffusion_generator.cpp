@@ -135,7 +135,14 @@ std::string DiffusionViewGenerator::describe() const {
   std::ostringstream s;
   const std::string dt = dtype_label(m.dtype);
   s << "models (" << dt << ", " << m.device.str() << "):\n";
-  if (m.concept) s << "  concept        " << m.concept->dir << ": " << m.concept->manifest.tokens.size() << " tokens\n";
+  if (m.concept) {
+    s << "  concept        " << m.concept->dir << ": " << m.concept->manifest.tokens.size() << " tokens";
+    // A concept from unlabelled photos has no view tokens: <D_v> then becomes the plain word.
+    bool views = false;
+    for (const auto& t : m.concept->manifest.tokens) views = views || t.role == "view";
+    if (!views) s << " (no view tokens: <D_v> in the prompt becomes the direction word, e.g. \"front\")";
+    s << "\n";
+  }
   s << "  depth UNet     " << m.depth_unet_dir << ": " << describe_model_size(model_size(*m.depth_unet)) << "\n";
   if (m.inpaint_unet)
     s << "  inpaint UNet   " << m.inpaint_unet_dir << ": " << describe_model_size(model_size(*m.inpaint_unet)) << "\n";

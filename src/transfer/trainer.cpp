@@ -74,8 +74,14 @@ struct ConceptTrainer::Impl {
   int good_steps = 0;
 
   const ConceptToken& view_token(const std::string& direction) const {
-    for (const auto& t : tokens)
+    bool any_view = false;
+    for (const auto& t : tokens) {
       if (t.role == "view" && t.direction == direction) return t;
+      any_view = any_view || t.role == "view";
+    }
+    if (!any_view)
+      fail("training example: direction '" + direction +
+           "' but the concept has no view tokens (it was started from unlabelled photos)");
     fail("training example: unknown direction '" + direction + "' (front, left, back, right, overhead, bottom)");
   }
   const ConceptToken& texture_token() const {
@@ -84,6 +90,7 @@ struct ConceptTrainer::Impl {
     fail("concept: no texture token");
   }
   std::string prompt(const std::string& direction) const {
+    if (direction.empty()) return "a photo of a " + texture_token().token;  // a photo without a view
     return "a " + view_token(direction).token + " photo of a " + texture_token().token;
   }
   at::Tensor encode(const std::string& text_prompt) {
@@ -258,6 +265,7 @@ ConceptTrainer::ConceptTrainer(const MethodConfig& config, const TrainerOptions&
     if (init_word.empty()) fail("config: transfer.init_word is empty");
     std::vector<at::Tensor> rows;
     for (const char* d : kConceptDirections) {
+      if (!options.view_tokens) break;
       m.tokens.push_back({view_token_for(d), "view", d, d});
       rows.push_back(m.word_embedding(d));
     }

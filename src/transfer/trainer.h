@@ -44,7 +44,8 @@ namespace texture {
 struct TrainExample {
   Image image;            // S x S x 3 in [0, 1]; S a multiple of the VAE factor
   Image depth;            // (S / f) x (S / f) x 1 in [-1, 1], prepared as the depth UNet expects
-  std::string direction;  // front | left | back | right | overhead | bottom
+  std::string direction;  // front | left | back | right | overhead | bottom, or "" (an unlabelled
+                          // photo): the prompt is then "a photo of a <S_texture>" (the paper's)
 };
 // The example of training step k (0-based); must be a pure function of k for exact resumes.
 using ExampleSource = std::function<TrainExample(std::int64_t step)>;
@@ -57,6 +58,9 @@ struct TrainerOptions {
   std::string device = "auto";  // auto | cpu | cuda
   bool gradient_checkpointing = false;
   bool resume = false;  // continue from concept_dir's checkpoint
+  // Learn the six view tokens too (a mesh, or photos labelled with --direction); false: only the
+  // texture token (unlabelled photos). On resume the concept's tokens are used.
+  bool view_tokens = true;
   std::int64_t checkpoint_every = 500;  // steps between checkpoints (0 = only at the end)
   bool quiet = false;
 };
@@ -95,7 +99,8 @@ class ConceptTrainer {
   std::uint64_t seed() const;  // options.seed, or the resumed concept's seed
   std::vector<std::string> tokens() const;        // the learnt token strings, manifest order
   std::int64_t first_new_token_id() const;        // id of tokens()[0]
-  std::string prompt(const std::string& direction) const;  // "a <front> photo of a <S_texture>"
+  // "a <front> photo of a <S_texture>"; "" -> "a photo of a <S_texture>".
+  std::string prompt(const std::string& direction) const;
   diffusion::CLIPTextModelImpl& text_encoder();
   diffusion::UNet2DConditionModelImpl& unet();
   // Text-encoder hidden states of `text` (no grad): what painting conditions the UNet on.

@@ -1,6 +1,8 @@
 // `texture learn MESH -o CONCEPT_DIR --depth-model DIR`: learn a textured mesh as a concept
 // (METHOD.md s5): renders of augmented copies (transfer/dataset.h) train new tokens and the
 // depth UNet (transfer/trainer.h); `texture paint NEW_MESH --concept CONCEPT_DIR` uses it.
+// `texture learn --images DIR|IMG... -o CONCEPT_DIR --depth-model DIR`: the same from photos
+// (transfer/photo_dataset.h): cut-outs on random colours, depth from a monocular estimator.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -12,6 +14,8 @@
 #include "core/interrupt.h"
 #include "core/method_config.h"
 #include "core/seed_mix.h"
+#include "cli/photo_inputs.h"
+#include "diffusion/concept.h"
 #include "diffusion/runtime.h"
 #include "transfer/dataset.h"
 #include "transfer/trainer.h"
@@ -27,7 +31,45 @@ struct LearnArgs {
   long long checkpoint_every = 500;
   bool resume = false, gradient_checkpointing = false, quiet = false;
   int threads = 0;
+  PhotoArgs photos;             // --images ... (then no MESH)
+  std::string depth_estimator;  // "" = the depth model's depth_estimator/
 };
+
+// Photos: sample k of the photo data set at step k (its index is the step: every step a fresh
+// augmentation, the photos in turn).
+void run_photos(const LearnArgs& a, const MethodConfig& config, TrainerOptions t, long long steps) {
+  // The photos and their masks first: bad photos fail before seconds of model loading.
+  PhotoArgs pa = a.photos;
+  pa.dtype = a.dtype, pa.device = a.device, pa.quiet = a.quiet;
+  std::vector<Photo> photos = load_photo_set(pa, config);
+  bool labelled = false;
+  for (const auto& p : photos) labelled = labelled || !p.direction.empty();
+  t.view_tokens = labelled;
+  std::string base = a.depth_model;
+  if (base.empty() && a.resume) base = diffusion::load_concept(a.out).manifest.base_model;
+  const std::string estimator = a.depth_estimator.empty() ? base : a.depth_estimator;
+  const DepthFunction depth = load_depth_function(estimator, pa);
+  ConceptTrainer trainer(config, t);
+  PhotoDatasetOptions d;
+  d.seed = trainer.seed();  // on --resume the concept's seed: the same samples as before
+  d.latent_size = static_cast<int>(config.transfer.dataset_image_size / trainer.vae_downsample_factor());
+  const PhotoDataset dataset(std::move(photos), config, d, depth);
+  const ExampleSource examples = [&](std::int64_t k) {
+    PhotoSample s = dataset.sample(k);
+    return TrainExample{std::move(s.image), std::move(s.depth), s.direction};
+  };
+  if (!a.quiet) {
+    std::fprintf(stderr, "learn: %d photos, tokens", dataset.photo_count());
+    for (const auto& tok : trainer.tokens()) std::fprintf(stderr, " %s", tok.c_str());
+    std::fprintf(stderr, ", from step %lld to %lld\n", static_cast<long long>(trainer.steps_done()), steps);
+  }
+  const TrainReport r = trainer.train(examples, steps);
+  if (r.interrupted) {
+    std::fprintf(stderr, "learn: interrupted at step %lld; continue with --resume\n", static_cast<long long>(r.steps_done));
+    return;
+  }
+  std::printf("%s\n", a.out.c_str());
+}
 
 void run(const LearnArgs& a) {
   install_interrupt_handler();
@@ -41,8 +83,11 @@ void run(const LearnArgs& a) {
   const long long steps = a.steps ? *a.steps : config.transfer.max_train_steps;
   if (steps < 0) fail("--steps must be non-negative");
 
-  // The mesh first: an untextured mesh fails before seconds of model loading.
-  TexturedMesh source = load_textured_mesh(a.mesh, MeshLoadOptions{a.up, true});
+  if (a.mesh.empty() == a.photos.images.empty()) fail("texture learn: give either a textured MESH or --images PHOTOS");
+  if (a.mesh.empty() && a.images_per_direction) fail("--images-per-direction is for a mesh; photos are sampled in turn");
+  if (!a.mesh.empty() && (!a.photos.masks_dir.empty() || !a.photos.saliency_model.empty() ||
+                          !a.photos.directions.empty() || !a.depth_estimator.empty()))
+    fail("--masks, --saliency-model, --direction and --depth-estimator are for --images");
   TrainerOptions t;
   t.depth_model = a.depth_model;
   t.concept_dir = a.out;
@@ -54,6 +99,9 @@ void run(const LearnArgs& a) {
   t.checkpoint_every = a.checkpoint_every;
   t.quiet = a.quiet;
   if (!a.resume && a.depth_model.empty()) fail("--depth-model is required");
+  if (a.mesh.empty()) return run_photos(a, config, t, steps);
+  // The mesh first: an untextured mesh fails before seconds of model loading.
+  TexturedMesh source = load_textured_mesh(a.mesh, MeshLoadOptions{a.up, true});
   ConceptTrainer trainer(config, t);
 
   DatasetOptions d;
@@ -84,8 +132,20 @@ void run(const LearnArgs& a) {
 
 void setup(CLI::App& app) {
   auto a = std::make_shared<LearnArgs>();
-  auto* cmd = app.add_subcommand("learn", "Learn a textured mesh as a concept for `paint --concept` (texture transfer)");
-  cmd->add_option("mesh", a->mesh, "Textured mesh (OBJ+MTL with map_Kd, or GLB with a base-colour texture)")->required();
+  auto* cmd = app.add_subcommand(
+      "learn", "Learn a textured mesh or a few photos as a concept for `paint --concept` (texture transfer)");
+  cmd->add_option("mesh", a->mesh, "Textured mesh (OBJ+MTL with map_Kd, or GLB with a base-colour texture)");
+  cmd->add_option("--images", a->photos.images,
+                  "Photos of an object instead of a mesh: folders (their PNG / JPEG files) or image files");
+  cmd->add_option("--masks", a->photos.masks_dir,
+                  "Folder with one object mask per photo, matched by file stem (white = object)");
+  cmd->add_option("--saliency-model", a->photos.saliency_model,
+                  "U2-Net folder (model.safetensors) that finds the object in photos without alpha or mask");
+  cmd->add_option("--depth-estimator", a->depth_estimator,
+                  "DPT depth estimator for photos: folder or repo id (default: the depth model's depth_estimator/)");
+  cmd->add_option("--direction", a->photos.directions,
+                  "WORD=PHOTO: label a photo's view (front|left|back|right|overhead|bottom) to learn view tokens too")
+      ->take_all();
   cmd->add_option("-o,--output", a->out, "Concept folder to write (and to continue with --resume)")->required();
   cmd->add_option("--depth-model", a->depth_model, "Depth model: diffusers folder or Hugging Face repo id (cache)");
   cmd->add_option("--steps", a->steps, "Total training steps (transfer.max_train_steps; reference 10000)");

@@ -136,7 +136,8 @@ std::string DiffusionViewGenerator::describe() const {
   const std::string dt = dtype_label(m.dtype);
   s << "models (" << dt << ", " << m.device.str() << "):\n";
   if (m.concept) {
-    s << "  concept        " << m.concept->dir << ": " << m.concept->manifest.tokens.size() << " tokens";
+    const std::size_t n = m.concept->manifest.tokens.size();
+    s << "  concept        " << m.concept->dir << ": " << n << (n == 1 ? " token" : " tokens");
     // A concept from unlabelled photos has no view tokens: <D_v> then becomes the plain word.
     bool views = false;
     for (const auto& t : m.concept->manifest.tokens) views = views || t.role == "view";

@@ -152,7 +152,8 @@ std::map<std::string, std::string> mask_files(const std::string& dir) {
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     if (!e.is_regular_file(ec) || !is_image_name(e.path())) continue;
     const std::string stem = e.path().stem().string();
-    if (out.count(stem)) fail_file(dir, "two mask files for '" + stem + "' (" + out[stem] + ", " + e.path().string() + ")");
+    if (out.count(stem))
+      fail_file(dir, "two mask files for '" + stem + "' (" + out[stem] + ", " + e.path().string() + ")");
     out[stem] = e.path().string();
   }
   if (ec) fail_file(dir, "cannot list the folder (" + ec.message() + ")");
@@ -168,7 +169,8 @@ bool is_direction(const std::string& w) {
 // Bilinear lookup with pixel centres at i + 0.5; false outside the image (background there).
 bool bilinear(const Image& img, double x, double y, float* out) {
   if (x < 0 || y < 0 || x >= img.width || y >= img.height) return false;
-  const double fx = std::clamp(x - 0.5, 0.0, double(img.width - 1)), fy = std::clamp(y - 0.5, 0.0, double(img.height - 1));
+  const double fx = std::clamp(x - 0.5, 0.0, double(img.width - 1)),
+               fy = std::clamp(y - 0.5, 0.0, double(img.height - 1));
   const int x0 = static_cast<int>(fx), y0 = static_cast<int>(fy);
   const int x1 = std::min(x0 + 1, img.width - 1), y1 = std::min(y0 + 1, img.height - 1);
   const float ax = static_cast<float>(fx - x0), ay = static_cast<float>(fy - y0);
@@ -221,7 +223,8 @@ Image largest_component_mask(const Image& saliency, float threshold) {
   std::size_t best_size = 0;
   int next = 0;
   for (int start = 0; start < w * h; ++start) {
-    if (label[start] >= 0 || !(saliency.data[static_cast<std::size_t>(start) * saliency.channels] > threshold)) continue;
+    if (label[start] >= 0 || !(saliency.data[static_cast<std::size_t>(start) * saliency.channels] > threshold))
+      continue;
     std::size_t size = 0;
     stack.push_back(start);
     label[start] = next;
@@ -262,7 +265,8 @@ std::vector<Photo> load_photos(const std::vector<std::string>& paths, const Meth
     const std::string word = eq == std::string::npos ? spec : spec.substr(0, eq);
     const std::string name = eq == std::string::npos ? "" : spec.substr(eq + 1);
     if (!is_direction(word) || name.empty())
-      fail("--direction '" + spec + "': expected WORD=PHOTO with WORD one of front, left, back, right, overhead, bottom");
+      fail("--direction '" + spec +
+           "': expected WORD=PHOTO with WORD one of front, left, back, right, overhead, bottom");
     bool matched = false;
     for (std::size_t i = 0; i < paths.size(); ++i) {
       const fs::path p(paths[i]);
@@ -280,8 +284,9 @@ std::vector<Photo> load_photos(const std::vector<std::string>& paths, const Meth
     const std::string& path = paths[i];
     const Image file = load_image(path);
     if (file.width < kMinPhotoSide || file.height < kMinPhotoSide)
-      fail_file(path, std::to_string(file.width) + "x" + std::to_string(file.height) + " pixels is too small for a photo (at least " +
-                          std::to_string(kMinPhotoSide) + " on each side)");
+      fail_file(path, std::to_string(file.width) + "x" + std::to_string(file.height) +
+                          " pixels is too small for a photo (at least " + std::to_string(kMinPhotoSide) +
+                          " on each side)");
     Photo p;
     p.path = path;
     p.direction = labels[i];
@@ -303,7 +308,8 @@ std::vector<Photo> load_photos(const std::vector<std::string>& paths, const Meth
       p.matte = largest_component_mask(s, t.photo_saliency_threshold);
       p.mask_source = "saliency";
     } else {
-      fail_file(path, std::string("has no alpha channel") + (options.masks_dir.empty() ? "" : " and no mask in " + options.masks_dir) +
+      fail_file(path, std::string("has no alpha mask (no transparent pixels)") +
+                          (options.masks_dir.empty() ? "" : " and no mask in " + options.masks_dir) +
                           ": give --saliency-model DIR (U2-Net) or --masks DIR to find the object");
     }
     p.rgb = rgb_of(file);
@@ -354,6 +360,16 @@ PhotoDataset::PhotoDataset(std::vector<Photo> photos, const MethodConfig& config
   if (options_.latent_size < 0 || options_.latent_size > size)
     fail("photo data set: the latent size must be in [1, dataset_image_size] (0 = dataset_image_size / 8)");
   latent_size_ = options_.latent_size > 0 ? options_.latent_size : size / 8;
+  for (const Photo& p : photos_) {
+    if (p.rgb.channels != 3 || p.matte.channels != 1 || p.rgb.width != p.matte.width ||
+        p.rgb.height != p.matte.height || p.box_x1 <= p.box_x0 || p.box_y1 <= p.box_y0)
+      fail("photo data set: " + p.path + " has no object box or a matte of another size");
+    Image pm = p.rgb;
+    for (int y = 0; y < pm.height; ++y)
+      for (int x = 0; x < pm.width; ++x)
+        for (int c = 0; c < 3; ++c) pm.at(x, y, c) *= std::clamp(p.matte.at(x, y), 0.f, 1.f);
+    premultiplied_.push_back(std::move(pm));
+  }
 }
 
 bool PhotoDataset::has_directions() const {
@@ -369,6 +385,7 @@ PhotoSample PhotoDataset::composite(std::int64_t index) const {
   s.index = index;
   s.photo = static_cast<int>(index % static_cast<std::int64_t>(photos_.size()));
   const Photo& p = photos_[static_cast<std::size_t>(s.photo)];
+  const Image& premultiplied = premultiplied_[static_cast<std::size_t>(s.photo)];
   s.direction = p.direction;
 
   // Every draw, always in this order (a config change never shifts the later draws).
@@ -405,9 +422,10 @@ PhotoSample PhotoDataset::composite(std::int64_t index) const {
       for (int sy = 0; sy < n; ++sy)
         for (int sx = 0; sx < n; ++sx) {
           const double px = wx + (x + (sx + 0.5) / n) * step, py = wy + (y + (sy + 0.5) / n) * step;
+          // Premultiplied colour, so the photo's own surround never bleeds into the edge.
           float a = 0;
-          if (bilinear(p.matte, px, py, m) && bilinear(p.rgb, px, py, rgb)) a = std::clamp(m[0], 0.f, 1.f);
-          for (int c = 0; c < 3; ++c) acc[c] += a * (a > 0 ? rgb[c] : 0.f) + (1 - a) * s.background[c];
+          if (bilinear(p.matte, px, py, m) && bilinear(premultiplied, px, py, rgb)) a = std::clamp(m[0], 0.f, 1.f);
+          for (int c = 0; c < 3; ++c) acc[c] += (a > 0 ? rgb[c] : 0.f) + (1 - a) * s.background[c];
         }
       for (int c = 0; c < 3; ++c) s.image.at(x, y, c) = static_cast<float>(acc[c] / (n * n));
     }

@@ -55,13 +55,13 @@ struct PhotoLoadOptions {
 // and the matte's bounding box.
 struct Photo {
   std::string path;
-  std::string mask_source;  // "alpha" | "mask file PATH" | "saliency"
-  std::string direction;    // "" = unlabelled, else a kConceptDirections word
-  Image rgb;                // W x H x 3
-  Image matte;              // W x H x 1 in [0, 1]
+  std::string mask_source;                             // "alpha" | "mask file PATH" | "saliency"
+  std::string direction;                               // "" = unlabelled, else a kConceptDirections word
+  Image rgb;                                           // W x H x 3
+  Image matte;                                         // W x H x 1 in [0, 1]
   int box_x0 = 0, box_y0 = 0, box_x1 = 0, box_y1 = 0;  // matte > 0.5: [x0, x1) x [y0, y1)
-  int source_width = 0, source_height = 0;              // of the file
-  float coverage = 0;                                   // object fraction of the frame
+  int source_width = 0, source_height = 0;             // of the file
+  float coverage = 0;                                  // object fraction of the frame
 };
 
 // Loads every photo with its mask. Errors (one line, naming the file): unreadable or tiny image
@@ -79,13 +79,13 @@ Image largest_component_mask(const Image& saliency, float threshold);
 
 struct PhotoSample {
   std::int64_t index = 0;
-  int photo = 0;                     // index into the photo list
-  Image image;                       // S x S x 3 in [0, 1]
-  Image depth;                       // latent x latent x 1 in [-1, 1]
-  std::string direction;             // the photo's label, "" = none
+  int photo = 0;          // index into the photo list
+  Image image;            // S x S x 3 in [0, 1]
+  Image depth;            // latent x latent x 1 in [-1, 1]
+  std::string direction;  // the photo's label, "" = none
   std::array<float, 3> background{0.f, 0.f, 0.f};
-  float scale = 1;                   // the object's size relative to the painting's crop framing
-  float crop = 1;                    // side of the crop window (1 = no crop augmentation)
+  float scale = 1;                       // the object's size relative to the painting's crop framing
+  float crop = 1;                        // side of the crop window (1 = no crop augmentation)
   std::array<float, 3> window{0, 0, 0};  // x0, y0, side of the square taken, in the file's pixels
 };
 
@@ -115,6 +115,7 @@ class PhotoDataset {
   MethodConfig config_;
   PhotoDatasetOptions options_;
   DepthFunction depth_;
+  std::vector<Image> premultiplied_;  // rgb x matte per photo: edges blend with the new background only
   int latent_size_ = 0;
 };
 

@@ -190,5 +190,35 @@ TEST(ConceptTrainer, BadInputsAreErrors) {
   EXPECT_THROW(trainer.step(ex, 0), Error);
 }
 
+// Unlabelled photos: only the texture token is learnt, the prompt has no view token, and the
+// saved concept records just that token (paint then uses the plain direction word for <D_v>).
+TEST(ConceptTrainer, PhotosWithoutDirectionsLearnTheTextureTokenOnly) {
+  const auto dir = test::temp_dir("trainer_photos") / "concept";
+  auto o = options_for(dir);
+  o.view_tokens = false;
+  ConceptTrainer trainer(fast_training_config(), o);
+  ASSERT_EQ(trainer.tokens(), std::vector<std::string>{"<S_texture>"});
+  EXPECT_EQ(trainer.prompt(""), "a photo of a <S_texture>");
+  EXPECT_THROW(trainer.prompt("front"), Error);  // no view token to put there
+  auto ex = tiny_examples()[0];
+  ex.direction = "";
+  const at::Tensor before = trainer.text_encoder().token_embedding().detach().clone();
+  trainer.step(ex, 0);
+  trainer.step(ex, 1);
+  const at::Tensor after = trainer.text_encoder().token_embedding().detach();
+  const std::int64_t id = trainer.first_new_token_id();
+  EXPECT_EQ(after.size(0), id + 1);
+  EXPECT_TRUE(at::equal(before.narrow(0, 0, id), after.narrow(0, 0, id)));
+  EXPECT_FALSE(at::equal(before[id], after[id]));  // the texture row learnt
+  ex.direction = "front";
+  EXPECT_THROW(trainer.step(ex, 2), Error);
+  trainer.save();
+  const Concept c = load_concept(dir.string());
+  ASSERT_EQ(c.manifest.tokens.size(), 1u);
+  EXPECT_EQ(c.manifest.tokens[0].role, "texture");
+  EXPECT_EQ(c.manifest.view_token("front"), nullptr);
+  EXPECT_EQ(c.manifest.training_steps, 2);
+}
+
 }  // namespace
 }  // namespace texture

@@ -17,9 +17,12 @@ void setup_bench(CLI::App& app) {
   auto* cmd = app.add_subcommand("bench", "Measure the networks: seconds per call, GFLOP/s, peak RSS");
   cmd->add_option("what", o->what,
                   "unet (CFG batch 2, 64x64 latent, 77 tokens) | vae-encode | vae-decode | text-encoder | attention | "
-                  "load | train-step (UNet forward + backward + AdamW, batch 1, fp32 master weights)")
+                  "load | train-step (UNet forward + backward + AdamW, batch 1, fp32 master weights) | "
+                  "depth-estimator (DPT-hybrid, one 384 px image; --model DIR: a DPT / SD2-depth folder) | "
+                  "saliency (U^2-Net at 320 px; tiny: U2NETP, --full-size: U2NET)")
       ->required()
-      ->check(CLI::IsMember({"unet", "vae-encode", "vae-decode", "text-encoder", "attention", "load", "train-step"}));
+      ->check(CLI::IsMember({"unet", "vae-encode", "vae-decode", "text-encoder", "attention", "load", "train-step",
+                                      "depth-estimator", "saliency"}));
   cmd->add_option("--dtype", o->dtype, "fp32 | bf16 | fp16 | auto (bf16 on AVX-512 BF16 CPUs, fp16 on CUDA)")
       ->check(CLI::IsMember({"fp32", "bf16", "fp16", "auto"}));
   cmd->add_option("--device", o->device, "auto | cpu | cuda");

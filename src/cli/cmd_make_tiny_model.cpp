@@ -9,6 +9,7 @@
 #include "cli/registry.h"
 #include "diffusion/runtime.h"
 #include "diffusion/tiny_model.h"
+#include "diffusion/tiny_vision_models.h"
 
 namespace texture::cli {
 namespace {
@@ -24,13 +25,21 @@ void setup_make_tiny_model(CLI::App& app) {
   auto args = std::make_shared<MakeArgs>();
   auto* cmd = app.add_subcommand("make-tiny-model",
                                  "Write a diffusers model folder (SD2 depth or inpainting layout) with random weights");
-  cmd->add_option("--kind", args->kind, "depth (5-channel UNet) or inpaint (9-channel UNet)")
-      ->check(CLI::IsMember({"depth", "inpaint"}));
+  cmd->add_option("--kind", args->kind,
+                  "depth (5-channel UNet) or inpaint (9-channel UNet) pipelines; dpt-hybrid (SD2-depth's "
+                  "depth_estimator) or dpt (Intel/dpt-large layout) depth estimators; u2netp or u2net saliency")
+      ->check(CLI::IsMember({"depth", "inpaint", "dpt-hybrid", "dpt", "u2netp", "u2net"}));
   cmd->add_option("OUT_DIR", args->out, "folder to write")->required();
   cmd->add_flag("--full-size", args->full_size, "the real SD2 sizes (about 2.6 GB of float16 weights) instead of tiny");
   cmd->add_option("--seed", args->seed, "random seed");
   cmd->callback([args] {
     diffusion::init_torch_runtime();
+    if (diffusion::is_vision_model_kind(args->kind)) {
+      diffusion::make_random_vision_model(args->out, diffusion::parse_vision_model_kind(args->kind), args->full_size,
+                                          args->seed);
+      std::printf("wrote %s (%s, %s)\n", args->out.c_str(), args->kind.c_str(), args->full_size ? "full size" : "tiny");
+      return;
+    }
     diffusion::MakeModelOptions o;
     o.kind = diffusion::parse_model_kind(args->kind);
     o.full_size = args->full_size;

@@ -21,7 +21,9 @@
 #include "diffusion/autocast_kernels.h"
 #include "diffusion/clip_text.h"
 #include "diffusion/runtime.h"
+#include "diffusion/photo_networks.h"
 #include "diffusion/tiny_model.h"
+#include "diffusion/tiny_vision_models.h"
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
 #include "diffusion/weights.h"
@@ -181,6 +183,38 @@ BenchReport run_bench(const BenchOptions& o) {
       r.rows.push_back(time_calls("vae-decode " + tag + " latent " + std::to_string(L) + "x" + std::to_string(L), o,
                                   [&] { vae->decode(z); }));
     }
+  } else if (o.what == "depth-estimator") {
+    // One image through DPTForDepthEstimation at its input size (384 px for SD2-depth's).
+    DPTForDepthEstimation dpt{nullptr};
+    if (!dir.empty()) {
+      DepthEstimatorOptions eo;
+      eo.dtype = r.dtype;
+      eo.device = r.device;
+      dpt = DepthEstimator::Impl::open(dir, eo)->model;
+    } else {
+      const auto config = DPTConfig::from_json(random_dpt_config(true, o.full_size), "dpt-hybrid");
+      dpt = random_dpt(config, dtype, 0);
+    }
+    if (!device.is_cpu()) dpt->to(device);
+    r.setup_s = seconds_since(t_setup);
+    note_model(r, *dpt);
+    const auto S = dpt->config().image_size;
+    auto x = (at::rand({1, 3, S, S}) * 2 - 1).to(opts);
+    r.rows.push_back(time_calls("depth-estimator " + std::string(dpt->config().is_hybrid ? "dpt-hybrid " : "dpt ") +
+                                    tag + " " + std::to_string(S) + "x" + std::to_string(S),
+                                o, [&] { dpt->forward(x); }));
+  } else if (o.what == "saliency") {
+    U2Net net{nullptr};
+    if (!dir.empty())
+      net = load_u2net(dir, dtype, device);
+    else
+      net = random_u2net(o.full_size ? U2NetConfig::u2net() : U2NetConfig::u2netp(), dtype, 0);
+    if (!device.is_cpu()) net->to(device);
+    r.setup_s = seconds_since(t_setup);
+    note_model(r, *net);
+    auto x = at::randn({1, 3, 320, 320}).to(opts);
+    r.rows.push_back(time_calls(std::string(o.full_size ? "saliency u2net " : "saliency u2netp ") + tag + " 320x320", o,
+                                [&] { net->forward(x); }));
   } else if (o.what == "text-encoder") {
     CLIPTextModel te{nullptr};
     if (!dir.empty())

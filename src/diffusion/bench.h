@@ -11,6 +11,7 @@ namespace texture::diffusion {
 
 struct BenchOptions {
   std::string what;             // unet | vae-encode | vae-decode | text-encoder | attention | load | train-step
+                                // | depth-estimator | saliency
   std::string dtype = "auto";   // fp32 | bf16 | fp16 | auto
   std::string device = "auto";  // auto | cpu | cuda
   bool full_size = false;       // random weights of SD2's sizes (else the tiny sizes)

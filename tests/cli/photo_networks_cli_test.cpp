@@ -1,0 +1,127 @@
+// The photo-network commands through the built binary: debug run depth-estimator / saliency on
+// the depth_saliency cases (outputs named as the fixture's, within its atol), make-tiny-model
+// --kind dpt-hybrid | dpt | u2netp + depth / segment on a photo, and one-line errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "image/image.h"
+#include "image/image_io.h"
+#include "io/safetensors.h"
+#include "support/test_support.h"
+
+namespace texture {
+namespace {
+namespace fs = std::filesystem;
+using test::shell_quote;
+
+double max_abs_diff(const TensorView& a, const TensorView& b) {
+  if (a.shape != b.shape) return INFINITY;
+  const auto x = a.to_f64(), y = b.to_f64();
+  double m = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) m = std::max(m, std::abs(x[i] - y[i]));
+  return m;
+}
+
+void check_component(const std::string& component, const fs::path& model, const fs::path& case_path,
+                     const std::vector<std::string>& outputs) {
+  const auto out = test::temp_dir("cli_photo_" + component) / "out.safetensors";
+  const auto r = test::run_cli("debug run " + component + " --model " + shell_quote(model.string()) + " --case " +
+                               shell_quote(case_path.string()) + " -o " + shell_quote(out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto got = SafetensorsFile::open(out.string());
+  auto expected = SafetensorsFile::open(case_path.string());
+  for (const auto& name : outputs) {
+    ASSERT_NE(got->find(name), nullptr) << name;
+    EXPECT_EQ(got->get(name).dtype, DType::F32);
+    const double atol = std::stod(expected->metadata().at("atol." + name));
+    EXPECT_LE(max_abs_diff(got->get(name), expected->get(name)), atol) << component << " " << name;
+  }
+}
+
+fs::path fixture(const std::string& name) { return test::reference_dir() / "depth_saliency" / name; }
+
+TEST(PhotoNetworksCli, DebugRunDepthEstimatorMatchesTheCases) {
+  check_component("depth-estimator", fixture("dpt_hybrid"), fixture("dpt_hybrid") / "case_2x64x64.safetensors",
+                  {"predicted_depth", "depth_map"});
+  check_component("depth-estimator", fixture("dpt_plain"), fixture("dpt_plain") / "case_1x96x96.safetensors",
+                  {"predicted_depth", "depth_map"});
+}
+
+TEST(PhotoNetworksCli, DebugRunSaliencyMatchesTheCase) {
+  check_component("saliency", fixture("u2netp"), fixture("u2netp") / "case_160x224.safetensors",
+                  {"d0", "d1", "d2", "d3", "d4", "d5", "d6", "mask"});
+}
+
+fs::path write_photo(const fs::path& dir) {
+  Image rgb(80, 60, 3);
+  for (int y = 0; y < rgb.height; ++y)
+    for (int x = 0; x < rgb.width; ++x)
+      for (int c = 0; c < 3; ++c) rgb.at(x, y, c) = float((x * 3 + y * 5 + c * 40) % 255) / 255.f;
+  const auto path = dir / "photo.png";
+  save_png(path.string(), rgb);
+  return path;
+}
+
+TEST(PhotoNetworksCli, TinyModelsDepthAndSegmentAPhoto) {
+  const auto dir = test::temp_dir("cli_photo_tiny");
+  const auto photo = write_photo(dir);
+  for (const std::string kind : {"dpt-hybrid", "dpt"}) {
+    const auto model = dir / kind;
+    auto r = test::run_cli("make-tiny-model --kind " + kind + " " + shell_quote(model.string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    ASSERT_TRUE(fs::exists(model / "config.json"));
+    ASSERT_TRUE(fs::exists(model / "preprocessor_config.json"));
+    const auto out = dir / (kind + ".png");
+    r = test::run_cli("depth " + shell_quote(photo.string()) + " -o " + shell_quote(out.string()) +
+                      " --depth-estimator " + shell_quote(model.string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const Image depth = load_image(out.string());
+    EXPECT_EQ(depth.width, 80);
+    EXPECT_EQ(depth.height, 60);
+    const auto cond = dir / (kind + "_cond.png");
+    r = test::run_cli("depth " + shell_quote(photo.string()) + " -o " + shell_quote(cond.string()) +
+                      " --latent-size 8 --dtype bf16 --depth-estimator " + shell_quote(model.string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(load_image(cond.string()).width, 8);
+  }
+  const auto u2 = dir / "u2netp";
+  auto r = test::run_cli("make-tiny-model --kind u2netp " + shell_quote(u2.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto mask_path = dir / "mask.png";
+  r = test::run_cli("segment " + shell_quote(photo.string()) + " -o " + shell_quote(mask_path.string()) +
+                    " --saliency-model " + shell_quote(u2.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Image mask = load_image(mask_path.string());
+  EXPECT_EQ(mask.width, 80);
+  EXPECT_EQ(mask.height, 60);
+  EXPECT_EQ(mask.channels, 1);
+}
+
+TEST(PhotoNetworksCli, WrongModelsAreOneLineErrors) {
+  const auto dir = test::temp_dir("cli_photo_err");
+  const auto photo = write_photo(dir);
+  const auto out = dir / "out.png";
+  const std::vector<std::string> commands = {
+      "depth " + shell_quote(photo.string()) + " -o " + shell_quote(out.string()) + " --depth-estimator " +
+          shell_quote(fixture("u2netp").string()),
+      "depth " + shell_quote(photo.string()) + " -o " + shell_quote(out.string()) + " --depth-estimator " +
+          shell_quote((test::reference_dir() / "vae").string()),
+      "segment " + shell_quote(photo.string()) + " -o " + shell_quote(out.string()) + " --saliency-model " +
+          shell_quote(fixture("dpt_hybrid").string()),
+      "segment " + shell_quote((dir / "missing.png").string()) + " -o " + shell_quote(out.string()) +
+          " --saliency-model " + shell_quote(fixture("u2netp").string()),
+  };
+  for (const auto& cmd : commands) {
+    const auto r = test::run_cli(cmd);
+    EXPECT_EQ(r.exit_code, 1) << cmd;
+    EXPECT_FALSE(r.signaled) << cmd;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(out));  // nothing half-written
+}
+
+}  // namespace
+}  // namespace texture

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "core/error.h"
 #include "diffusion/depth_estimator.h"
 #include "diffusion/saliency.h"
 
@@ -32,7 +33,14 @@ std::vector<Photo> load_photo_set(const PhotoArgs& args, const MethodConfig& con
     o.saliency = [saliency](const Image& rgb) { return saliency->predict_mask(rgb); };
   }
   std::vector<std::string> warnings;
-  std::vector<Photo> photos = load_photos(paths, config, o, &warnings);
+  std::vector<Photo> photos;
+  try {
+    photos = load_photos(paths, config, o, &warnings);
+  } catch (const Error&) {
+    // "no usable photo" says why only with the skipped photos' warnings before it.
+    for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    throw;
+  }
   for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   if (!args.quiet) {
     int labelled = 0;

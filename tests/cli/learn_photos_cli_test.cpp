@@ -75,8 +75,8 @@ TEST(LearnPhotosCli, BadPhotoInputsAreOneLineErrors) {
   expect_one_line_error(test::run_cli("learn mesh.obj --images " + shell_quote((dir / "opaque.png").string()) + " -o " +
                                       shell_quote(concept.string()) + depth_model_arg()),
                         "either a textured MESH or --images", concept);
-  expect_one_line_error(test::run_cli("learn -o " + shell_quote(concept.string()) + depth_model_arg()), "not both",
-                        concept);
+  expect_one_line_error(test::run_cli("learn -o " + shell_quote(concept.string()) + depth_model_arg()),
+                        "either a textured MESH", concept);
   // A direction label that names no photo.
   save_png((dir / "cut.png").string(), disc_photo(64, true));
   expect_one_line_error(test::run_cli(learn + shell_quote((dir / "cut.png").string()) + " --direction front=other.png"),
@@ -222,7 +222,9 @@ TEST(LearnPhotosCli, DatasetIsDeterministicAndFollowsTheMasks) {
   EXPECT_EQ(mask.at(10, 10, 0), 0.f);
   EXPECT_EQ(mask.at(40, 40, 0), 1.f);
   // Another seed, other samples.
-  const auto c = test::run_cli(args + shell_quote((dir / "c").string()) + " --seed 10");
+  std::string other_seed = args;
+  other_seed.replace(other_seed.find("--seed 9"), 8, "--seed 10");
+  const auto c = test::run_cli(other_seed + shell_quote((dir / "c").string()));
   ASSERT_EQ(c.exit_code, 0) << c.err;
   const std::string first = index["samples"][0]["file"];
   EXPECT_NE(test::read_text(dir / "a" / first), test::read_text(dir / "c" / first));
@@ -247,15 +249,16 @@ TEST(LearnPhotosCli, ModelFoldersOfTheWrongKindAreOneLineErrors) {
                             depth_model_arg() + " --steps 1 -q --config " +
                             shell_quote(small_photo_config(dir).string());
   // The tiny depth pipeline has no depth_estimator/: the default estimator is missing.
-  expect_one_line_error(test::run_cli(learn + " --masks " + shell_quote((dir / "masks").string())), "depth", concept);
+  expect_one_line_error(test::run_cli(learn + " --masks " + shell_quote((dir / "masks").string())),
+                        "is a diffusers pipeline without depth_estimator/", concept);
   // A diffusion pipeline is not a DPT, a DPT is not a U2-Net.
   expect_one_line_error(
       test::run_cli(learn + " --masks " + shell_quote((dir / "masks").string()) + " --depth-estimator " +
                     shell_quote((test::cli_tiny_models_dir() / "inpaint").string())),
-      "", concept);
+      "without depth_estimator/", concept);
   expect_one_line_error(test::run_cli(learn + estimator_arg() + " --saliency-model " +
                                       shell_quote((tiny_photo_models() / "dpt").string())),
-                        "", concept);
+                        "not a U^2-Net checkpoint", concept);
 }
 
 }  // namespace

@@ -3,9 +3,10 @@ project(texture_cpp VERSION 0.1.0 LANGUAGES CXX C)
 
 # texture.cpp: one library (a static library per layer, see docs/ARCHITECTURE.md) and the
 # `texture` CLI. Layers, bottom to top:
-#   core -> image -> geometry -> io -> atlas, render -> paint, diffusion -> pipeline -> transfer -> cli
-# diffusion is the only layer whose public API includes libtorch headers; paint uses libtorch
-# only inside the translation unit of the reference's Adam projection.
+#   core -> image -> geometry -> io -> atlas, render -> paint -> paint_adam, diffusion -> pipeline
+#   -> transfer -> cli (torch-free `texture`, and `texture-nn`)
+# diffusion is the only layer whose public API includes libtorch headers; torch-free layers
+# (core ... paint, transfer's data set, the light CLI) never link it.
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -45,10 +46,26 @@ target_include_directories(texture_spectra INTERFACE ${SPECTRA_INCLUDE_DIR})
 add_library(texture_warnings INTERFACE)
 target_compile_options(texture_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
 
-# texture_module(NAME [TORCH] DEPS ...): a static library from src/NAME/*.cpp.
+# texture_module(NAME [TORCH] [DIR FOLDER] [SOURCES f.cpp ...] [EXCLUDE f.cpp ...] DEPS ...):
+# a static library from src/FOLDER/*.cpp (FOLDER defaults to NAME; SOURCES: only these files,
+# EXCLUDE: all but these). DEPS are the layers (and libraries) it may use: the layering test
+# (tests/layering.cmake) fails when a file includes a header of a layer outside them, and only
+# TORCH modules may include libtorch (docs/ARCHITECTURE.md).
+set_property(GLOBAL PROPERTY TEXTURE_MODULES "")
 function(texture_module name)
-  cmake_parse_arguments(M "TORCH" "" "DEPS" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/${name}/*.cpp")
+  cmake_parse_arguments(M "TORCH" "DIR" "DEPS;SOURCES;EXCLUDE" ${ARGN})
+  if(NOT M_DIR)
+    set(M_DIR ${name})
+  endif()
+  if(M_SOURCES)
+    list(TRANSFORM M_SOURCES PREPEND "${CMAKE_SOURCE_DIR}/src/${M_DIR}/" OUTPUT_VARIABLE sources)
+  else()
+    file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/${M_DIR}/*.cpp")
+    foreach(excluded ${M_EXCLUDE})
+      list(REMOVE_ITEM sources "${CMAKE_SOURCE_DIR}/src/${M_DIR}/${excluded}")
+    endforeach()
+  endif()
+  texture_record_layer(${name} "${M_DIR}" "${sources}" "${M_DEPS}" ${M_TORCH})
   if(NOT sources)  # a layer that is still headers only
     add_library(texture_${name} INTERFACE)
     target_include_directories(texture_${name} INTERFACE "${CMAKE_SOURCE_DIR}/src")
@@ -67,6 +84,26 @@ function(texture_module name)
   set_target_properties(texture_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
+# The layer table for the layering test: per layer its folder, sources, TORCH flag and the
+# layers it may include (its DEPS that are layers, transitively, and itself).
+function(texture_record_layer name dir sources deps torch)
+  set(allowed ${dir})
+  foreach(dep ${deps})
+    if(dep MATCHES "^texture_(.*)$")
+      get_property(known GLOBAL PROPERTY TEXTURE_MODULES)
+      if(CMAKE_MATCH_1 IN_LIST known)
+        get_property(dep_allowed GLOBAL PROPERTY TEXTURE_LAYER_${CMAKE_MATCH_1}_ALLOWED)
+        list(APPEND allowed ${dep_allowed})
+      endif()
+    endif()
+  endforeach()
+  list(REMOVE_DUPLICATES allowed)
+  set_property(GLOBAL APPEND PROPERTY TEXTURE_MODULES ${name})
+  set_property(GLOBAL PROPERTY TEXTURE_LAYER_${name}_ALLOWED ${allowed})
+  set_property(GLOBAL APPEND_STRING PROPERTY TEXTURE_LAYER_TABLE
+               "set(LAYER_${name}_DIR \"${dir}\")\nset(LAYER_${name}_SOURCES \"${sources}\")\nset(LAYER_${name}_ALLOWED \"${allowed}\")\nset(LAYER_${name}_TORCH \"${torch}\")\n")
+endfunction()
+
 texture_module(core DEPS nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
 target_compile_definitions(texture_core PUBLIC TEXTURE_VERSION="${PROJECT_VERSION}")
 texture_module(image DEPS texture_core texture_stb)
@@ -74,25 +111,67 @@ texture_module(geometry DEPS texture_image Eigen3::Eigen texture_spectra)
 texture_module(io DEPS texture_geometry texture_image texture_stb assimp::assimp ZLIB::ZLIB)
 texture_module(atlas DEPS texture_geometry)
 texture_module(render DEPS texture_geometry texture_image)
-# paint: trimap, crop, projection. libtorch only for the reference's Adam projection path.
-texture_module(paint TORCH DEPS texture_render texture_atlas texture_io)
+# paint: trimap, crop, projection; torch-free (the Adam solver is paint_adam's).
+texture_module(paint DEPS texture_render texture_atlas texture_io)
+# paint_adam: the reference's Adam projection (libtorch autograd) and the reference-case runners.
+texture_module(paint_adam TORCH DEPS texture_paint)
 # ICU: Unicode categories, case mapping and NFC for the CLIP tokenizer's text cleaning.
 find_package(ICU REQUIRED COMPONENTS uc)
 texture_module(diffusion TORCH DEPS texture_core texture_image texture_io ICU::uc)
 # pipeline: the painting / editing loop that joins paint and diffusion.
-texture_module(pipeline TORCH DEPS texture_paint texture_diffusion)
-texture_module(transfer TORCH DEPS texture_pipeline)
+texture_module(pipeline TORCH DEPS texture_paint texture_paint_adam texture_diffusion)
+# transfer: the training data set is torch-free (`texture dataset`); the trainer is not.
+texture_module(transfer_data DIR transfer EXCLUDE trainer.cpp DEPS texture_paint)
+texture_module(transfer TORCH DIR transfer SOURCES trainer.cpp DEPS texture_transfer_data texture_diffusion)
 
-# The CLI: each src/cli/*.cpp registers its own subcommands (see src/cli/registry.h), so the
-# files are compiled straight into the executable (static registration survives linking).
-file(GLOB cli_sources CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/cli/*.cpp")
-add_executable(texture ${cli_sources})
-target_link_libraries(texture PRIVATE texture_transfer CLI11::CLI11 texture_warnings)
-target_include_directories(texture PRIVATE "${CMAKE_SOURCE_DIR}/src")
+# The CLI is two binaries (docs/ARCHITECTURE.md, "Two binaries"): `texture`, torch-free, runs
+# the commands that need no network and execs `texture-nn` (beside it) with the same argv for
+# the others; `texture-nn` has every command. Each src/cli/*.cpp registers its subcommands
+# (src/cli/registry.h). A file that needs libtorch (or pipeline / transfer's trainer) is
+# listed here, one per line; every other src/cli/*.cpp is torch-free and in both binaries.
+set(TEXTURE_NETWORK_CLI
+    cmd_bench.cpp
+    cmd_debug.cpp
+    cmd_debug_diffusion.cpp
+    cmd_debug_networks.cpp
+    cmd_debug_paint.cpp
+    cmd_demo.cpp
+    cmd_edit.cpp
+    cmd_learn.cpp
+    cmd_make_tiny_model.cpp
+    cmd_paint.cpp
+    cmd_tokenize.cpp
+    paint_options.cpp
+    nn_binary.cpp)
+file(GLOB cli_light_sources CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/cli/*.cpp")
+list(TRANSFORM TEXTURE_NETWORK_CLI PREPEND "${CMAKE_SOURCE_DIR}/src/cli/" OUTPUT_VARIABLE cli_network_sources)
+list(REMOVE_ITEM cli_light_sources ${cli_network_sources} "${CMAKE_SOURCE_DIR}/src/cli/front_end.cpp")
+set(texture_cli_light_deps texture_transfer_data texture_paint CLI11::CLI11)
+texture_record_layer(cli cli "${cli_light_sources}" "${texture_cli_light_deps}" FALSE)
+texture_record_layer(cli_nn cli "${cli_network_sources}" "texture_transfer;texture_pipeline" TRUE)
+# The light commands are compiled once, as objects, into both binaries (static registration
+# survives linking objects).
+add_library(texture_cli_light OBJECT ${cli_light_sources})
+target_link_libraries(texture_cli_light PUBLIC ${texture_cli_light_deps} PRIVATE texture_warnings)
+add_executable(texture-nn ${cli_network_sources})
+target_link_libraries(texture-nn PRIVATE texture_cli_light texture_transfer texture_pipeline texture_warnings)
 # `texture demo` finds the bundled example here (or beside an installed binary).
-target_compile_definitions(texture PRIVATE TEXTURE_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+target_compile_definitions(texture-nn PRIVATE TEXTURE_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+# The front end lists texture-nn's commands in its --help without running it: texture-nn
+# writes their names and descriptions into a generated source at build time.
+set(texture_command_table "${CMAKE_BINARY_DIR}/generated/cli/network_commands.inc")
+add_custom_command(OUTPUT "${texture_command_table}"
+                   COMMAND texture-nn --write-command-table "${texture_command_table}"
+                   DEPENDS texture-nn VERBATIM
+                   COMMENT "Listing texture-nn's commands for the texture front end")
+add_executable(texture "${CMAKE_SOURCE_DIR}/src/cli/front_end.cpp" "${texture_command_table}")
+target_link_libraries(texture PRIVATE texture_cli_light texture_warnings)
+target_include_directories(texture PRIVATE "${CMAKE_BINARY_DIR}/generated")
 install(DIRECTORY examples/ DESTINATION share/texture/examples)
-install(TARGETS texture RUNTIME DESTINATION bin)
+install(TARGETS texture texture-nn RUNTIME DESTINATION bin)
+get_property(texture_layer_table GLOBAL PROPERTY TEXTURE_LAYER_TABLE)
+get_property(texture_modules GLOBAL PROPERTY TEXTURE_MODULES)
+file(WRITE "${CMAKE_BINARY_DIR}/layers.cmake" "${texture_layer_table}set(LAYER_MODULES \"${texture_modules}\")\n")
 
 if(TEXTURE_BUILD_TESTS)
   enable_testing()

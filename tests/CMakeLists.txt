@@ -38,6 +38,13 @@ endfunction()
 foreach(layer core image geometry io atlas render paint diffusion pipeline transfer)
   texture_tests(${layer})
 endforeach()
+# paint's tests also cover paint_adam (the reference's Adam solver and its fixture runners).
+target_link_libraries(texture_paint_tests PRIVATE texture_paint_adam)
+
+# Each layer includes only the layers its texture_module() DEPS allow (tests/layering.cmake).
+add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DLAYER_TABLE=${CMAKE_BINARY_DIR}/layers.cmake
+                               -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
+set_tests_properties(layering PROPERTIES LABELS layering)
 
 # CLI tests link the whole library (they call the `texture` binary and read its outputs).
 file(GLOB cli_test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*_test.cpp")

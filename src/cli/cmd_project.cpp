@@ -19,6 +19,7 @@
 #include "image/image_io.h"
 #include "io/mesh_io.h"
 #include "paint/multiview_projection.h"
+#include "paint/projection.h"
 #include "render/camera.h"
 
 namespace texture::cli {
@@ -40,6 +41,9 @@ void run_project(const ProjectArgs& args) {
   MethodConfig cfg = args.config.empty() ? MethodConfig() : load_method_config(args.config);
   if (!args.solver.empty()) cfg.projection.solver = args.solver;
   if (args.texture_size != 0) cfg.atlas.texture_size = args.texture_size;
+  // The reference's Adam solver is libtorch code: the torch-free front end hands this command
+  // line to texture-nn (docs/ARCHITECTURE.md, "Two binaries").
+  if (cfg.projection.solver == "adam" && !adam_projection_available()) run_in_network_binary();
   const int n = cfg.atlas.texture_size;
   if (n < 2 || (n & (n - 1)) != 0)
     fail("--texture-size " + std::to_string(n) + ": the atlas must be square with a power-of-two side");

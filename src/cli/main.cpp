@@ -1,4 +1,4 @@
-// texture: the command-line front end. Each subcommand lives in its own cmd_*.cpp file.
+// texture / texture-nn: the command line. Each subcommand lives in its own cmd_*.cpp file.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -23,6 +23,8 @@ bool register_command(const std::string& name, CommandSetup setup) {
   return true;
 }
 
+bool is_command_registered(const std::string& name) { return registry().count(name) != 0; }
+
 void setup_all_commands(CLI::App& app) {
   for (auto& [name, setup] : registry()) setup(app);
 }
@@ -31,6 +33,7 @@ void setup_all_commands(CLI::App& app) {
 
 int main(int argc, char** argv) {
   texture::keep_freed_memory_for_reuse();
+  texture::cli::prepare_binary(argc, argv);
   CLI::App app{"texture.cpp: text-guided texturing of 3D meshes (TEXTure) in native C++"};
   app.set_version_flag("--version", std::string("texture ") + TEXTURE_VERSION);
   app.require_subcommand(1);

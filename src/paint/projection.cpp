@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -9,7 +10,6 @@
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "image/ops.h"
-#include "paint/projection_adam.h"
 #include "paint/texel_taps.h"
 #include "render/parallel.h"
 
@@ -370,6 +370,13 @@ ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& text
   return r;
 }
 
+namespace {
+std::atomic<AdamProjectionSolver> adam_solver{nullptr};
+}  // namespace
+
+void set_adam_projection_solver(AdamProjectionSolver solver) { adam_solver = solver; }
+bool adam_projection_available() { return adam_solver.load() != nullptr; }
+
 ProjectionResult project_back(const ProjectBackInputs& in, Image& z_cache, Image& texture, Image& meta_texture,
                               const ProjectionConfig& cfg, ProjectionMask* mask_out) {
   if (!in.frame) fail("projection: no raster frame");
@@ -389,8 +396,9 @@ ProjectionResult project_back(const ProjectBackInputs& in, Image& z_cache, Image
   if (cfg.solver == "direct") {
     r = solve_projection_direct(p, texture, meta_texture);
   } else if (cfg.solver == "adam") {
-    AdamOptions opt = adam_options_from_config(cfg);
-    r = solve_projection_adam(p, texture, meta_texture, opt);
+    const AdamProjectionSolver adam = adam_solver.load();
+    if (!adam) fail("projection.solver 'adam' needs libtorch: run this command with texture-nn");
+    r = adam(p, texture, meta_texture, cfg);
   } else {
     fail("config: projection.solver must be 'direct' or 'adam', got '" + cfg.solver + "'");
   }

@@ -27,11 +27,12 @@
 #include <string>
 #include <vector>
 
-#include <ATen/Tensor.h>
-
 #include "core/method_config.h"
 #include "image/image.h"
 
+namespace at {
+class Tensor;  // libtorch stays out of headers outside diffusion/; encode_prompt's callers include ATen
+}  // namespace at
 namespace texture::diffusion {
 class ClipTokenizer;
 class CLIPTextModelImpl;

@@ -95,6 +95,22 @@ TEST(ProjectCli, ProjectsRendersBackOntoTheAtlas) {
   EXPECT_GT(psnr, 25.0);
 }
 
+// The Adam solver is libtorch code: the torch-free `texture` hands the command line to
+// texture-nn, and the result is the reference solver's (200 steps), not the direct one.
+TEST(ProjectCli, AdamSolverRunsThroughTheFrontEnd) {
+  const Scene s = make_scene("cli-project-adam");
+  const auto atlas = s.dir / "atlas.png";
+  const auto r = test::run_cli("project " + shell_quote(s.obj.string()) + " --view " + s.views[0] + " --image " +
+                               shell_quote(s.images[0].string()) + " -o " + shell_quote(atlas.string()) +
+                               " --texture-size 64 --solver adam --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["solver"], "adam");
+  ASSERT_EQ(j["views"].size(), 1u);
+  EXPECT_EQ(j["views"][0]["iterations"].get<int>(), MethodConfig().projection.adam_steps);
+  EXPECT_EQ(load_image_rgb(atlas.string()).width, 64);
+}
+
 TEST(ProjectCli, BadInputIsOneLineError) {
   const Scene s = make_scene("cli-project-bad");
   const auto atlas = (s.dir / "atlas.png").string();

@@ -1,4 +1,4 @@
-#include "paint/projection_adam.h"
+#include "paint_adam/projection_adam.h"
 
 #include <torch/torch.h>
 
@@ -132,6 +132,13 @@ ProjectionResult solve_projection_adam(const ProjectionProblem& p, Image& textur
   r.seconds = seconds_since(t0);
   r.loss = projection_loss(p, texture, meta_texture);
   return r;
+}
+
+void install_adam_projection() {
+  set_adam_projection_solver([](const ProjectionProblem& p, Image& texture, Image& meta_texture,
+                                const ProjectionConfig& cfg) {
+    return solve_projection_adam(p, texture, meta_texture, adam_options_from_config(cfg));
+  });
 }
 
 }  // namespace texture

@@ -1,4 +1,4 @@
-#include "paint/reference_case.h"
+#include "paint_adam/reference_case.h"
 
 #include <algorithm>
 #include <array>
@@ -12,7 +12,7 @@
 #include "paint/crop.h"
 #include "paint/depth_prep.h"
 #include "paint/projection.h"
-#include "paint/projection_adam.h"
+#include "paint_adam/projection_adam.h"
 #include "paint/texel_taps.h"
 #include "paint/trimap.h"
 

@@ -3,7 +3,8 @@
 // through grid_sample, bilinear, align_corners=False, padding 'border', on kaolin's grid), with
 // torch 1.13's single-tensor Adam update and eps 1e-15. Kept for parity with the reference
 // (projection.solver = "adam"); the project's default is the direct solver (projection.h).
-// libtorch stays inside projection_adam.cpp: this header does not include it.
+// libtorch stays inside projection_adam.cpp: this header does not include it. This is its own
+// layer (paint_adam, above paint) so that paint, and the `texture` binary, stay torch-free.
 #pragma once
 
 #include <map>
@@ -38,5 +39,9 @@ struct AdamSnapshot {
 // reference returns them; loss_curve[i] is the loss before step i + 1.
 ProjectionResult solve_projection_adam(const ProjectionProblem& p, Image& texture, Image& meta_texture,
                                        const AdamOptions& options, std::map<int, AdamSnapshot>* snapshots = nullptr);
+
+// Makes project_back's "adam" solver (paint/projection.h) this one, with
+// adam_options_from_config. Idempotent; called by texture-nn at start and by the Painter.
+void install_adam_projection();
 
 }  // namespace texture

@@ -135,8 +135,8 @@ TEST(CoverageRun, ScribbleEditReachesTheScribbledTexels) {
   ASSERT_TRUE(j.contains("region"));
   EXPECT_GE(j.at("extra_views").get<int>(), 1);
   EXPECT_GT(j["views"][10]["polar_deg"].get<float>(), 160.f);
-// Most of the ceiling is reached (a sliver at its edges, within a pixel of the walls at this
-  // 256 px render, stays unseen).
+  // Most of the ceiling is reached; 3.9% of it stays unseen at this 256 px render (not
+  // investigated yet: see the report of issue 18).
   EXPECT_LT(j["region"]["unseen_fraction"].get<double>(), 0.1);
   EXPECT_GT(j["views"][9]["region_unseen_fraction"].get<double>(),
             0.5);  // fixed views miss the ceiling

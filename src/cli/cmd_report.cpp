@@ -3,7 +3,6 @@
 // `texture view MESH [--texture PNG] -o page.html`: the report's 3D viewer for
 // any mesh. Both are torch-free (report/ reads files and embeds three.js).
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -26,21 +25,16 @@ struct ReportArgs {
 void run_report(const ReportArgs &a) {
   const fs::path dir = a.folder;
   std::error_code ec;
-  if (!fs::is_directory(dir, ec))
-    fail_file(a.folder,
-              "is not a folder (give a run folder or a concept folder)");
-  const bool is_concept = fs::exists(dir / "concept.json", ec) ||
-                          fs::is_directory(dir / "training", ec);
-  const bool is_run = fs::exists(dir / "config.json", ec) ||
-                      fs::is_directory(dir / "views", ec) ||
+  if (!fs::is_directory(dir, ec)) fail_file(a.folder, "is not a folder (give a run folder or a concept folder)");
+  const bool is_concept = fs::exists(dir / "concept.json", ec) || fs::is_directory(dir / "training", ec);
+  const bool is_run = fs::exists(dir / "config.json", ec) || fs::is_directory(dir / "views", ec) ||
                       fs::exists(dir / "checkpoint.safetensors", ec);
   if (!is_concept && !is_run)
-    fail_file(a.folder, "holds neither a run (config.json, views/) nor a "
-                        "concept (concept.json): nothing to report");
-  const std::size_t bytes = is_run ? report::write_run_report(dir)
-                                   : report::write_concept_report(dir);
-  std::printf("wrote %s (%.1f MB)\n", (dir / "report.html").string().c_str(),
-              static_cast<double>(bytes) / 1e6);
+    fail_file(a.folder,
+              "holds neither a run (config.json, views/) nor a "
+              "concept (concept.json): nothing to report");
+  const std::size_t bytes = is_run ? report::write_run_report(dir) : report::write_concept_report(dir);
+  std::printf("wrote %s (%.1f MB)\n", (dir / "report.html").string().c_str(), static_cast<double>(bytes) / 1e6);
 }
 
 struct ViewArgs {
@@ -51,17 +45,15 @@ void run_view(const ViewArgs &a) {
   report::ViewerPageOptions options;
   options.up = a.up;
   options.config = a.config;
-  const std::size_t bytes =
-      report::write_mesh_viewer(a.mesh, a.texture, a.output, options);
-  std::printf("wrote %s (%.1f MB)\n", a.output.c_str(),
-              static_cast<double>(bytes) / 1e6);
+  const std::size_t bytes = report::write_mesh_viewer(a.mesh, a.texture, a.output, options);
+  std::printf("wrote %s (%.1f MB)\n", a.output.c_str(), static_cast<double>(bytes) / 1e6);
 }
 
 void setup_report(CLI::App &app) {
   auto a = std::make_shared<ReportArgs>();
-  auto *cmd =
-      app.add_subcommand("report", "Rebuild FOLDER/report.html: a run's (or a "
-                                   "concept's) page with a 3D viewer");
+  auto *cmd = app.add_subcommand("report",
+                                 "Rebuild FOLDER/report.html: a run's (or a "
+                                 "concept's) page with a 3D viewer");
   cmd->add_option("FOLDER", a->folder,
                   "Run folder (paint / edit, finished or interrupted) or "
                   "concept folder (learn)")
@@ -71,26 +63,18 @@ void setup_report(CLI::App &app) {
 
 void setup_view(CLI::App &app) {
   auto a = std::make_shared<ViewArgs>();
-  auto *cmd = app.add_subcommand(
-      "view",
-      "Write a self-contained HTML page with an interactive 3D view of a mesh");
-  cmd->add_option("MESH", a->mesh,
-                  std::string("Mesh file (") + supported_mesh_extensions() +
-                      ")")
-      ->required();
-  cmd->add_option("--texture", a->texture,
-                  "Atlas PNG/JPEG to show (default: the mesh's own texture)");
-  cmd->add_option("--up", a->up, "Up axis of the file: y (default) or z")
-      ->check(CLI::IsMember({"y", "z"}));
-  cmd->add_option("--config", a->config,
-                  "Method config JSON (camera, normalisation)");
+  auto *cmd = app.add_subcommand("view", "Write a self-contained HTML page with an interactive 3D view of a mesh");
+  cmd->add_option("MESH", a->mesh, std::string("Mesh file (") + supported_mesh_extensions() + ")")->required();
+  cmd->add_option("--texture", a->texture, "Atlas PNG/JPEG to show (default: the mesh's own texture)");
+  cmd->add_option("--up", a->up, "Up axis of the file: y (default) or z")->check(CLI::IsMember({"y", "z"}));
+  cmd->add_option("--config", a->config, "Method config JSON (camera, normalisation)");
   cmd->add_option("-o,--output", a->output, "Output HTML page")->required();
   cmd->callback([a] { run_view(*a); });
 }
 
-} // namespace
+}  // namespace
 
 TEXTURE_COMMAND("report", setup_report);
 TEXTURE_COMMAND("view", setup_view);
 
-} // namespace texture::cli
+}  // namespace texture::cli

@@ -8,12 +8,11 @@
 namespace texture {
 class ConceptDataset;
 struct TrainReport;
-} // namespace texture
+}  // namespace texture
 
 namespace texture::cli {
 
-void record_training_report(const std::string &concept_dir,
-                            const ConceptDataset &dataset,
-                            const TrainReport &report, bool quiet);
+void record_training_report(const std::string &concept_dir, const ConceptDataset &dataset, const TrainReport &report,
+                            bool quiet);
 
-} // namespace texture::cli
+}  // namespace texture::cli

@@ -9,8 +9,7 @@ namespace fs = std::filesystem;
 
 namespace texture {
 
-RunRecorder::RunRecorder(const fs::path &run_dir, const Mesh &mesh,
-                         int first_view, bool quiet, const std::string &kind)
+RunRecorder::RunRecorder(const fs::path &run_dir, const Mesh &mesh, int first_view, bool quiet, const std::string &kind)
     : run_dir_(run_dir), mesh_(mesh), quiet_(quiet) {
   summary_.kind = kind;
   summary_.views = report::earlier_view_timings(run_dir, first_view + 1);
@@ -23,22 +22,17 @@ RunRecorder::RunRecorder(const fs::path &run_dir, const Mesh &mesh,
       save_glb(prepared.string(), mesh, nullptr);
     }
   } catch (const std::exception &e) {
-    if (!quiet_)
-      std::fprintf(stderr, "report: warning: %s\n", e.what());
+    if (!quiet_) std::fprintf(stderr, "report: warning: %s\n", e.what());
   }
 }
 
-void RunRecorder::view_done(int view_index, double seconds, double diffusion_s,
-                            double projection_s, bool skipped) {
-  summary_.views.push_back(
-      {view_index + 1, seconds, diffusion_s, projection_s, skipped});
+void RunRecorder::view_done(int view_index, double seconds, double diffusion_s, double projection_s, bool skipped) {
+  summary_.views.push_back({view_index + 1, seconds, diffusion_s, projection_s, skipped});
   ++summary_.views_painted;
 }
 
-void RunRecorder::write(bool complete, double seconds,
-                        const std::map<std::string, double> &seconds_by_stage,
-                        const std::map<std::string, double> &diffusion_parts,
-                        const Image *atlas) {
+void RunRecorder::write(bool complete, double seconds, const std::map<std::string, double> &seconds_by_stage,
+                        const std::map<std::string, double> &diffusion_parts, const Image *atlas) {
   summary_.complete = complete;
   summary_.seconds = seconds;
   summary_.seconds_by_stage = seconds_by_stage;
@@ -56,4 +50,4 @@ void RunRecorder::write(bool complete, double seconds,
   }
 }
 
-} // namespace texture
+}  // namespace texture

@@ -15,23 +15,20 @@
 namespace texture {
 
 class RunRecorder {
-public:
+ public:
   // `mesh`: the prepared (normalised) mesh, saved once as views/mesh.glb for
   // reports of an interrupted run. `first_view`: 0-based index of the view this
   // call paints first. `kind`: "paint" or "edit" (the page's title).
-  RunRecorder(const std::filesystem::path &run_dir, const Mesh &mesh,
-              int first_view, bool quiet, const std::string &kind);
+  RunRecorder(const std::filesystem::path &run_dir, const Mesh &mesh, int first_view, bool quiet,
+              const std::string &kind);
 
-  void view_done(int view_index, double seconds, double diffusion_s,
-                 double projection_s, bool skipped);
+  void view_done(int view_index, double seconds, double diffusion_s, double projection_s, bool skipped);
   // Writes summary.json and report.html; `atlas`: the current atlas (null: the
   // folder's).
-  void write(bool complete, double seconds,
-             const std::map<std::string, double> &seconds_by_stage,
-             const std::map<std::string, double> &diffusion_parts,
-             const Image *atlas);
+  void write(bool complete, double seconds, const std::map<std::string, double> &seconds_by_stage,
+             const std::map<std::string, double> &diffusion_parts, const Image *atlas);
 
-private:
+ private:
   std::filesystem::path run_dir_;
   const Mesh &mesh_;
   bool quiet_;
@@ -39,4 +36,4 @@ private:
   report::RunSummary summary_;
 };
 
-} // namespace texture
+}  // namespace texture

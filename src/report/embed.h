@@ -14,7 +14,8 @@
 namespace texture::report {
 
 std::string base64(const void *data, std::size_t size);
-template <typename T> std::string base64(const std::vector<T> &values) {
+template <typename T>
+std::string base64(const std::vector<T> &values) {
   return base64(values.data(), values.size() * sizeof(T));
 }
 
@@ -28,4 +29,4 @@ std::string jpeg_data_uri(const Image &image, int quality = 85);
 // the file is missing or does not decode (a report shows what it can).
 std::string thumbnail_data_uri(const std::filesystem::path &path, int max_side);
 
-} // namespace texture::report
+}  // namespace texture::report

@@ -19,7 +19,6 @@ struct MeshPayloadStats {
 
 // The mesh must have UVs (uv_faces the same size as faces); a mesh without them
 // gets UV (0, 0).
-nlohmann::json mesh_payload(const Mesh &mesh,
-                            MeshPayloadStats *stats = nullptr);
+nlohmann::json mesh_payload(const Mesh &mesh, MeshPayloadStats *stats = nullptr);
 
-} // namespace texture::report
+}  // namespace texture::report

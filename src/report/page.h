@@ -9,9 +9,8 @@
 #pragma once
 
 #include <filesystem>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace texture::report {
 
@@ -20,7 +19,6 @@ namespace texture::report {
 std::string report_html(const nlohmann::json &data);
 
 // Writes report_html(data) atomically (a reader never sees half a page).
-void write_report_html(const std::filesystem::path &path,
-                       const nlohmann::json &data);
+void write_report_html(const std::filesystem::path &path, const nlohmann::json &data);
 
-} // namespace texture::report
+}  // namespace texture::report

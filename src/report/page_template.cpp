@@ -20,7 +20,7 @@ main{padding:8px 16px}
 #atlas-pane{max-width:420px}
 #atlas-pane img{width:400px;height:400px;image-rendering:pixelated;border:1px solid #ccc;background:#fff}
 .controls label{margin-right:12px;white-space:nowrap}
-.controls{margin:6px 0}
+.controls{margin:6px 0;max-width:640px}
 #view-list button{margin:2px;padding:2px 6px}
 #view-list button.sel{background:#246;color:#fff}
 #view-detail figure{display:inline-block;margin:4px;text-align:center}
@@ -329,4 +329,4 @@ const char *page_body() {
 )HTML";
 }
 
-} // namespace texture::report
+}  // namespace texture::report

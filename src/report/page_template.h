@@ -8,4 +8,4 @@ const char *page_style();
 const char *page_body();
 const char *page_script();
 
-} // namespace texture::report
+}  // namespace texture::report

@@ -3,9 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <ctime>
-#include <optional>
-
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "core/error.h"
 #include "core/file_util.h"
@@ -23,9 +22,8 @@ using nlohmann::json;
 namespace texture::report {
 namespace {
 
-constexpr int kThumbnailSide =
-    256; // view images in the page (the renders are 1200 px)
-constexpr int kSheetTile = 128; // learn: contact sheet tiles
+constexpr int kThumbnailSide = 256;  // view images in the page (the renders are 1200 px)
+constexpr int kSheetTile = 128;      // learn: contact sheet tiles
 
 struct Notes {
   std::vector<std::string> lines;
@@ -34,8 +32,7 @@ struct Notes {
 
 std::optional<json> read_json(const fs::path &path, Notes &notes) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec))
-    return std::nullopt;
+  if (!fs::is_regular_file(path, ec)) return std::nullopt;
   try {
     return json::parse(read_file_text(path));
   } catch (const std::exception &e) {
@@ -58,9 +55,7 @@ std::string now_text() {
 
 json camera_json(const MethodConfig &config) {
   return {{"fov_deg", config.camera.fov_deg},
-          {"look_at",
-           {config.camera.look_at[0], config.camera.look_at[1],
-            config.camera.look_at[2]}}};
+          {"look_at", {config.camera.look_at[0], config.camera.look_at[1], config.camera.look_at[2]}}};
 }
 
 std::string view_folder_name(int index) {
@@ -70,38 +65,28 @@ std::string view_folder_name(int index) {
 }
 
 // A mesh file normalised as `texture render` normalises it.
-Mesh load_normalised(const std::string &path, const std::string &up,
-                     const MethodConfig &config, bool textures) {
+Mesh load_normalised(const std::string &path, const std::string &up, const MethodConfig &config, bool textures) {
   Mesh mesh = load_mesh(path, MeshLoadOptions{up, textures});
-  normalize_mesh(mesh, config.geometry.normalize_scale,
-                 config.geometry.normalize_y_shift);
+  normalize_mesh(mesh, config.geometry.normalize_scale, config.geometry.normalize_y_shift);
   return mesh;
 }
 
 // Looks a value up under the first of `keys` present (the manifests of other
 // commands may name things differently; the page shows every key anyway).
-const json *first_key(const std::optional<json> &j,
-                      std::initializer_list<const char *> keys) {
-  if (!j || !j->is_object())
-    return nullptr;
+const json *first_key(const std::optional<json> &j, std::initializer_list<const char *> keys) {
+  if (!j || !j->is_object()) return nullptr;
   for (const char *k : keys)
-    if (auto it = j->find(k); it != j->end())
-      return &*it;
+    if (auto it = j->find(k); it != j->end()) return &*it;
   return nullptr;
 }
 
 std::string command_text(const std::optional<json> &run) {
-  const json *c =
-      first_key(run, {"command_line", "command", "argv", "cmdline"});
-  if (!c)
-    return {};
-  if (c->is_string())
-    return c->get<std::string>();
+  const json *c = first_key(run, {"command_line", "command", "argv", "cmdline"});
+  if (!c) return {};
+  if (c->is_string()) return c->get<std::string>();
   if (c->is_array()) {
     std::string out;
-    for (const auto &a : *c)
-      out += (out.empty() ? "" : " ") +
-             (a.is_string() ? a.get<std::string>() : a.dump());
+    for (const auto &a : *c) out += (out.empty() ? "" : " ") + (a.is_string() ? a.get<std::string>() : a.dump());
     return out;
   }
   return c->dump();
@@ -113,17 +98,13 @@ std::string megabytes(double bytes) {
   return buf;
 }
 
-} // namespace
+}  // namespace
 
-fs::path prepared_mesh_path(const fs::path &run_dir) {
-  return run_dir / "views" / "mesh.glb";
-}
+fs::path prepared_mesh_path(const fs::path &run_dir) { return run_dir / "views" / "mesh.glb"; }
 
-std::size_t write_run_report(const fs::path &run_dir, const Mesh *mesh_in,
-                             const Image *texture_in) {
+std::size_t write_run_report(const fs::path &run_dir, const Mesh *mesh_in, const Image *texture_in) {
   std::error_code ec;
-  if (!fs::is_directory(run_dir, ec))
-    fail_file(run_dir.string(), "is not a run folder");
+  if (!fs::is_directory(run_dir, ec)) fail_file(run_dir.string(), "is not a run folder");
   Notes notes;
   const auto config_json = read_json(run_dir / "config.json", notes);
   const auto run_json = read_json(run_dir / "run.json", notes);
@@ -143,12 +124,9 @@ std::size_t write_run_report(const fs::path &run_dir, const Mesh *mesh_in,
   json data;
   const bool finished = fs::is_regular_file(run_dir / "texture.png", ec);
   const json *kind_json = first_key(summary, {"kind"});
-  const std::string kind = kind_json && kind_json->is_string()
-                               ? kind_json->get<std::string>()
-                               : "paint";
-  data["title"] = "texture.cpp " + kind + ": " +
-                  (config.guide.prompt.empty() ? run_dir.filename().string()
-                                               : config.guide.prompt);
+  const std::string kind = kind_json && kind_json->is_string() ? kind_json->get<std::string>() : "paint";
+  data["title"] =
+      "texture.cpp " + kind + ": " + (config.guide.prompt.empty() ? run_dir.filename().string() : config.guide.prompt);
 
   // Views: the config's camera path, with what each painted view left in
   // views/NN/.
@@ -159,32 +137,23 @@ std::size_t write_run_report(const fs::path &run_dir, const Mesh *mesh_in,
     const ViewSpec &v = config.camera.views[i];
     const int index = static_cast<int>(i) + 1;
     const fs::path dir = run_dir / "views" / view_folder_name(index);
-    json view = {{"index", index},
-                 {"azimuth", v.azimuth_deg},
-                 {"polar", v.polar_deg},
-                 {"radius", v.radius}};
+    json view = {{"index", index}, {"azimuth", v.azimuth_deg}, {"polar", v.polar_deg}, {"radius", v.radius}};
     try {
       view["direction"] = direction_word(v, config.camera);
     } catch (const std::exception &) {
     }
     json images = json::object();
     for (const char *name : {"render", "trimap", "input", "output", "atlas"}) {
-      const std::string uri = thumbnail_data_uri(
-          dir / (std::string(name) + ".png"), kThumbnailSide);
-      if (!uri.empty())
-        images[name] = uri;
+      const std::string uri = thumbnail_data_uri(dir / (std::string(name) + ".png"), kThumbnailSide);
+      if (!uri.empty()) images[name] = uri;
     }
     view["painted"] = images.contains("render");
-    if (images.contains("render"))
-      ++painted;
-    if (fs::is_regular_file(dir / "atlas.png", ec))
-      latest_atlas = (dir / "atlas.png").string();
+    if (images.contains("render")) ++painted;
+    if (fs::is_regular_file(dir / "atlas.png", ec)) latest_atlas = (dir / "atlas.png").string();
     view["images"] = std::move(images);
     if (summary && summary->contains("views") && (*summary)["views"].is_array())
       for (const auto &s : (*summary)["views"])
-        if (s.is_object() && s.value("view", -1) == index &&
-            s.contains("seconds"))
-          view["seconds"] = s["seconds"];
+        if (s.is_object() && s.value("view", -1) == index && s.contains("seconds")) view["seconds"] = s["seconds"];
     views.push_back(std::move(view));
   }
   data["views"] = std::move(views);
@@ -196,11 +165,9 @@ std::size_t write_run_report(const fs::path &run_dir, const Mesh *mesh_in,
     if (mesh_in) {
       data["mesh"] = mesh_payload(*mesh_in);
     } else if (fs::is_regular_file(run_dir / "mesh.glb", ec)) {
-      data["mesh"] = mesh_payload(
-          load_normalised((run_dir / "mesh.glb").string(), "y", config, false));
+      data["mesh"] = mesh_payload(load_normalised((run_dir / "mesh.glb").string(), "y", config, false));
     } else if (fs::is_regular_file(prepared_mesh_path(run_dir), ec)) {
-      data["mesh"] = mesh_payload(load_normalised(
-          prepared_mesh_path(run_dir).string(), "y", config, false));
+      data["mesh"] = mesh_payload(load_normalised(prepared_mesh_path(run_dir).string(), "y", config, false));
     } else {
       notes.add("no mesh.glb or views/mesh.glb: the page has no 3D view");
     }
@@ -217,43 +184,31 @@ std::size_t write_run_report(const fs::path &run_dir, const Mesh *mesh_in,
   const int total = static_cast<int>(config.camera.views.size());
   data["subtitle"] = run_dir.string() + " | " +
                      (finished ? "complete"
-                               : "painted " + std::to_string(painted) + " of " +
-                                     std::to_string(total) +
+                               : "painted " + std::to_string(painted) + " of " + std::to_string(total) +
                                      " views (continue with --resume)") +
                      " | page written " + now_text();
 
   json highlights = json::object();
   highlights["prompt"] = config.guide.prompt;
   highlights["seed"] = config.guide.seed;
-  highlights["views painted"] =
-      std::to_string(painted) + " / " + std::to_string(total);
+  highlights["views painted"] = std::to_string(painted) + " / " + std::to_string(total);
   highlights["texture size"] = config.atlas.texture_size;
-  if (const json *m = first_key(run_json, {"models", "model", "depth_model"}))
-    highlights["models"] = *m;
-  if (const json *s = first_key(summary, {"seconds"}))
-    highlights["time (s)"] = *s;
-  if (const json *s = first_key(summary, {"seconds_by_stage"}))
-    highlights["time split (s)"] = *s;
-  if (const json *s = first_key(summary, {"diffusion_parts"}))
-    highlights["diffusion split (s)"] = *s;
-  if (const json *s = first_key(summary, {"peak_rss_bytes"});
-      s && s->is_number())
+  if (const json *m = first_key(run_json, {"models", "model", "depth_model"})) highlights["models"] = *m;
+  if (const json *s = first_key(summary, {"seconds"})) highlights["time (s)"] = *s;
+  if (const json *s = first_key(summary, {"seconds_by_stage"})) highlights["time split (s)"] = *s;
+  if (const json *s = first_key(summary, {"diffusion_parts"})) highlights["diffusion split (s)"] = *s;
+  if (const json *s = first_key(summary, {"peak_rss_bytes"}); s && s->is_number())
     highlights["peak memory (RSS)"] = megabytes(s->get<double>());
-  if (const json *c = first_key(
-          coverage, {"coverage", "covered_fraction", "fraction", "covered"}))
+  if (const json *c = first_key(coverage, {"coverage", "covered_fraction", "fraction", "covered"}))
     highlights["coverage"] = *c;
   data["highlights"] = std::move(highlights);
   data["command"] = command_text(run_json);
 
   json files = json::object();
-  if (config_json)
-    files["config.json"] = *config_json;
-  if (run_json)
-    files["run.json"] = *run_json;
-  if (summary)
-    files["summary.json"] = *summary;
-  if (coverage)
-    files["coverage.json"] = *coverage;
+  if (config_json) files["config.json"] = *config_json;
+  if (run_json) files["run.json"] = *run_json;
+  if (summary) files["summary.json"] = *summary;
+  if (coverage) files["coverage.json"] = *coverage;
   data["files"] = std::move(files);
   data["notes"] = notes.lines;
 
@@ -264,8 +219,7 @@ std::size_t write_run_report(const fs::path &run_dir, const Mesh *mesh_in,
 
 std::size_t write_concept_report(const fs::path &concept_dir) {
   std::error_code ec;
-  if (!fs::is_directory(concept_dir, ec))
-    fail_file(concept_dir.string(), "is not a concept folder");
+  if (!fs::is_directory(concept_dir, ec)) fail_file(concept_dir.string(), "is not a concept folder");
   Notes notes;
   json data;
   data["title"] = "texture.cpp learn: " + concept_dir.filename().string();
@@ -286,8 +240,7 @@ std::size_t write_concept_report(const fs::path &concept_dir) {
   json files = json::object();
   for (const auto &entry : fs::directory_iterator(concept_dir, ec))
     if (entry.path().extension() == ".json")
-      if (auto j = read_json(entry.path(), notes))
-        files[entry.path().filename().string()] = *j;
+      if (auto j = read_json(entry.path(), notes)) files[entry.path().filename().string()] = *j;
   data["files"] = std::move(files);
   data["notes"] = notes.lines;
   const std::string html = report_html(data);
@@ -295,46 +248,34 @@ std::size_t write_concept_report(const fs::path &concept_dir) {
   return html.size();
 }
 
-std::size_t write_mesh_viewer(const std::string &mesh_path,
-                              const std::string &texture_path,
-                              const fs::path &out,
+std::size_t write_mesh_viewer(const std::string &mesh_path, const std::string &texture_path, const fs::path &out,
                               const ViewerPageOptions &options) {
-  const MethodConfig config = options.config.empty()
-                                  ? MethodConfig()
-                                  : load_method_config(options.config);
-  const Mesh mesh =
-      load_normalised(mesh_path, options.up, config, texture_path.empty());
-  if (!mesh.has_uvs() && !texture_path.empty())
-    fail_file(mesh_path, "has no UVs, so --texture cannot be shown on it");
+  const MethodConfig config = options.config.empty() ? MethodConfig() : load_method_config(options.config);
+  const Mesh mesh = load_normalised(mesh_path, options.up, config, texture_path.empty());
+  if (!mesh.has_uvs() && !texture_path.empty()) fail_file(mesh_path, "has no UVs, so --texture cannot be shown on it");
   json data;
-  data["title"] =
-      "texture.cpp view: " + fs::path(mesh_path).filename().string();
-  data["subtitle"] =
-      mesh_path + (texture_path.empty() ? "" : " + " + texture_path);
+  data["title"] = "texture.cpp view: " + fs::path(mesh_path).filename().string();
+  data["subtitle"] = mesh_path + (texture_path.empty() ? "" : " + " + texture_path);
   data["camera"] = camera_json(config);
   MeshPayloadStats stats;
   data["mesh"] = mesh_payload(mesh, &stats);
   if (!texture_path.empty()) {
-    Image t = load_image_rgb(texture_path); // decodes it: a broken file fails
-                                            // here, not in the browser
+    Image t = load_image_rgb(texture_path);  // decodes it: a broken file fails
+                                             // here, not in the browser
     data["texture"] = png_data_uri(t);
   } else {
     int textured = 0;
     for (const auto &m : mesh.materials)
       if (!m.diffuse_texture.empty()) {
-        if (textured++ == 0)
-          data["texture"] = png_data_uri(m.diffuse_texture);
+        if (textured++ == 0) data["texture"] = png_data_uri(m.diffuse_texture);
       }
-    if (textured > 1)
-      data["notes"] = {
-          "the mesh has several textures; the page shows the first"};
+    if (textured > 1) data["notes"] = {"the mesh has several textures; the page shows the first"};
   }
-  data["highlights"] = {{"vertices", stats.vertices},
-                        {"triangles", stats.triangles},
-                        {"UV seam edges", stats.seam_edges}};
+  data["highlights"] = {
+      {"vertices", stats.vertices}, {"triangles", stats.triangles}, {"UV seam edges", stats.seam_edges}};
   const std::string html = report_html(data);
   write_text_atomically(out, html);
   return html.size();
 }
 
-} // namespace texture::report
+}  // namespace texture::report

@@ -26,8 +26,7 @@ std::filesystem::path prepared_mesh_path(const std::filesystem::path &run_dir);
 // Writes RUN/report.html. `mesh` / `texture` (the normalised mesh and the
 // current atlas, as the running job holds them) replace the folder's files when
 // given. Returns the page's size.
-std::size_t write_run_report(const std::filesystem::path &run_dir,
-                             const Mesh *mesh = nullptr,
+std::size_t write_run_report(const std::filesystem::path &run_dir, const Mesh *mesh = nullptr,
                              const Image *texture = nullptr);
 
 // Writes CONCEPT/report.html: contact sheet of CONCEPT/training/images/*.png
@@ -37,14 +36,12 @@ std::size_t write_concept_report(const std::filesystem::path &concept_dir);
 
 struct ViewerPageOptions {
   std::string up = "y";
-  std::string config; // method config JSON (camera / normalisation), default
-                      // MethodConfig
+  std::string config;  // method config JSON (camera / normalisation), default
+                       // MethodConfig
 };
 // The viewer alone for any mesh file: normalised as `texture render` does, its
 // own texture or `texture_path`.
-std::size_t write_mesh_viewer(const std::string &mesh_path,
-                              const std::string &texture_path,
-                              const std::filesystem::path &out,
-                              const ViewerPageOptions &options = {});
+std::size_t write_mesh_viewer(const std::string &mesh_path, const std::string &texture_path,
+                              const std::filesystem::path &out, const ViewerPageOptions &options = {});
 
-} // namespace texture::report
+}  // namespace texture::report

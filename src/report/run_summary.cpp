@@ -13,19 +13,15 @@ namespace texture::report {
 std::uint64_t peak_rss_bytes() {
   struct rusage u {};
   getrusage(RUSAGE_SELF, &u);
-  return static_cast<std::uint64_t>(u.ru_maxrss) *
-         1024; // Linux reports kilobytes
+  return static_cast<std::uint64_t>(u.ru_maxrss) * 1024;  // Linux reports kilobytes
 }
 
-std::vector<ViewTiming> earlier_view_timings(const fs::path &run_dir,
-                                             int first_view) {
+std::vector<ViewTiming> earlier_view_timings(const fs::path &run_dir, int first_view) {
   std::vector<ViewTiming> out;
   std::error_code ec;
-  if (!fs::is_regular_file(run_dir / "summary.json", ec))
-    return out;
+  if (!fs::is_regular_file(run_dir / "summary.json", ec)) return out;
   try {
-    const auto j =
-        nlohmann::json::parse(read_file_text(run_dir / "summary.json"));
+    const auto j = nlohmann::json::parse(read_file_text(run_dir / "summary.json"));
     for (const auto &v : j.at("views")) {
       ViewTiming t;
       t.view = v.at("view").get<int>();
@@ -33,8 +29,7 @@ std::vector<ViewTiming> earlier_view_timings(const fs::path &run_dir,
       t.diffusion_s = v.value("diffusion_s", 0.0);
       t.projection_s = v.value("projection_s", 0.0);
       t.skipped = v.value("skipped", false);
-      if (t.view < first_view)
-        out.push_back(t);
+      if (t.view < first_view) out.push_back(t);
     }
   } catch (const std::exception &) {
     // An unreadable summary is rewritten from this call's numbers.
@@ -61,4 +56,4 @@ void write_run_summary(const fs::path &run_dir, const RunSummary &s) {
   write_text_atomically(run_dir / "summary.json", j.dump(2) + "\n");
 }
 
-} // namespace texture::report
+}  // namespace texture::report

@@ -18,13 +18,13 @@
 namespace texture::report {
 
 struct ViewTiming {
-  int view = 0; // 1-based
+  int view = 0;  // 1-based
   double seconds = 0, diffusion_s = 0, projection_s = 0;
   bool skipped = false;
 };
 
 struct RunSummary {
-  std::string kind = "paint"; // paint | edit
+  std::string kind = "paint";  // paint | edit
   bool complete = false;
   int views_painted = 0;
   double seconds = 0;
@@ -38,10 +38,8 @@ std::uint64_t peak_rss_bytes();
 
 // Views of an earlier summary.json in run_dir with index < first_view
 // (1-based), for --resume.
-std::vector<ViewTiming>
-earlier_view_timings(const std::filesystem::path &run_dir, int first_view);
+std::vector<ViewTiming> earlier_view_timings(const std::filesystem::path &run_dir, int first_view);
 
-void write_run_summary(const std::filesystem::path &run_dir,
-                       const RunSummary &summary);
+void write_run_summary(const std::filesystem::path &run_dir, const RunSummary &summary);
 
-} // namespace texture::report
+}  // namespace texture::report

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-
 #include <nlohmann/json.hpp>
 
 #include "core/file_util.h"
@@ -14,9 +13,7 @@ namespace fs = std::filesystem;
 
 namespace texture::report {
 
-void append_training_losses(const fs::path &concept_dir,
-                            std::int64_t first_step,
-                            const std::vector<float> &losses) {
+void append_training_losses(const fs::path &concept_dir, std::int64_t first_step, const std::vector<float> &losses) {
   const fs::path path = concept_dir / "training" / "losses.json";
   std::vector<std::int64_t> steps;
   std::vector<double> values;
@@ -37,40 +34,33 @@ void append_training_losses(const fs::path &concept_dir,
   }
   for (size_t i = 0; i < losses.size(); ++i) {
     steps.push_back(first_step + static_cast<std::int64_t>(i));
-    char text[32]; // a float's digits, not its double expansion (0.9, not
-                   // 0.8999999761581421)
+    char text[32];  // a float's digits, not its double expansion (0.9, not
+                    // 0.8999999761581421)
     std::snprintf(text, sizeof text, "%.7g", static_cast<double>(losses[i]));
     values.push_back(std::strtod(text, nullptr));
   }
   fs::create_directories(path.parent_path());
-  write_text_atomically(
-      path, nlohmann::json{{"step", steps}, {"loss", values}}.dump() + "\n");
+  write_text_atomically(path, nlohmann::json{{"step", steps}, {"loss", values}}.dump() + "\n");
 }
 
 Image contact_sheet(const std::vector<Image> &images, int tile) {
   const int n = static_cast<int>(images.size());
-  const int cols = std::max(1, std::min(n, 8)),
-            rows = std::max(1, (n + cols - 1) / cols);
+  const int cols = std::max(1, std::min(n, 8)), rows = std::max(1, (n + cols - 1) / cols);
   Image sheet(cols * tile, rows * tile, 3, 1.f);
   for (int i = 0; i < n; ++i) {
     const Image small = resize_bilinear(images[i], tile, tile);
     const int ox = (i % cols) * tile, oy = (i / cols) * tile;
     for (int y = 0; y < tile; ++y)
       for (int x = 0; x < tile; ++x)
-        for (int c = 0; c < 3; ++c)
-          sheet.at(ox + x, oy + y, c) =
-              small.at(x, y, std::min(c, small.channels - 1));
+        for (int c = 0; c < 3; ++c) sheet.at(ox + x, oy + y, c) = small.at(x, y, std::min(c, small.channels - 1));
   }
   return sheet;
 }
 
-void save_contact_sheet(const fs::path &concept_dir,
-                        const std::vector<Image> &images) {
-  if (images.empty())
-    return;
+void save_contact_sheet(const fs::path &concept_dir, const std::vector<Image> &images) {
+  if (images.empty()) return;
   fs::create_directories(concept_dir / "training");
-  save_png((concept_dir / "training" / "contact_sheet.png").string(),
-           contact_sheet(images));
+  save_png((concept_dir / "training" / "contact_sheet.png").string(), contact_sheet(images));
 }
 
-} // namespace texture::report
+}  // namespace texture::report

@@ -20,8 +20,7 @@ namespace texture::report {
 namespace {
 
 // The first folder (environment, then build-time) holding every one of `files`.
-fs::path find_library_dir(const char *env_name, const char *built_in,
-                          const std::vector<std::string> &files,
+fs::path find_library_dir(const char *env_name, const char *built_in, const std::vector<std::string> &files,
                           const std::string &package) {
   // An explicit override is authoritative: a wrong $TEXTURE_THREE_DIR is an
   // error, not a fallback.
@@ -29,14 +28,12 @@ fs::path find_library_dir(const char *env_name, const char *built_in,
   const fs::path dir = env && *env ? fs::path(env) : fs::path(built_in);
   for (const auto &f : files)
     if (!fs::is_regular_file(dir / f))
-      fail((dir / f).string() + " not found: install " + package +
-           " (scripts/install-deps.sh)" +
+      fail((dir / f).string() + " not found: install " + package + " (scripts/install-deps.sh)" +
            (env && *env ? " or fix $" : " or set $") + env_name);
   return dir;
 }
 
-std::string read_all(const fs::path &dir,
-                     const std::vector<std::string> &files) {
+std::string read_all(const fs::path &dir, const std::vector<std::string> &files) {
   std::string out;
   for (const auto &f : files) {
     out += read_file_text(dir / f);
@@ -45,21 +42,17 @@ std::string read_all(const fs::path &dir,
   return out;
 }
 
-} // namespace
+}  // namespace
 
 std::string three_js_source() {
-  const std::vector<std::string> files = {
-      "three.min.js", "examples/js/controls/OrbitControls.js"};
-  return read_all(find_library_dir("TEXTURE_THREE_DIR", TEXTURE_THREE_DIR,
-                                   files, "Debian's libjs-three"),
-                  files);
+  const std::vector<std::string> files = {"three.min.js", "examples/js/controls/OrbitControls.js"};
+  return read_all(find_library_dir("TEXTURE_THREE_DIR", TEXTURE_THREE_DIR, files, "Debian's libjs-three"), files);
 }
 
 std::string chart_js_source() {
   const std::vector<std::string> files = {"chart.min.js"};
-  return read_all(find_library_dir("TEXTURE_CHARTJS_DIR", TEXTURE_CHARTJS_DIR,
-                                   files, "Debian's libjs-chart.js"),
+  return read_all(find_library_dir("TEXTURE_CHARTJS_DIR", TEXTURE_CHARTJS_DIR, files, "Debian's libjs-chart.js"),
                   files);
 }
 
-} // namespace texture::report
+}  // namespace texture::report

@@ -17,4 +17,4 @@ std::string three_js_source();
 // chart.min.js (window.Chart) for the learn report's loss curve.
 std::string chart_js_source();
 
-} // namespace texture::report
+}  // namespace texture::report

@@ -6,7 +6,6 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
-
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -35,17 +34,15 @@ Mesh square(bool split) {
   m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
   m.faces = {{0, 1, 2}, {0, 2, 3}};
   m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0.5f, 0.5f}, {0.6f, 0.6f}};
-  m.uv_faces = split ? std::vector<Eigen::Vector3i>{{0, 1, 2}, {4, 5, 3}}
-                     : std::vector<Eigen::Vector3i>{{0, 1, 2}, {0, 2, 3}};
+  m.uv_faces =
+      split ? std::vector<Eigen::Vector3i>{{0, 1, 2}, {4, 5, 3}} : std::vector<Eigen::Vector3i>{{0, 1, 2}, {0, 2, 3}};
   return m;
 }
 
 TEST(Base64, MatchesRfc4648Vectors) {
   const char *in[] = {"", "f", "fo", "foo", "foob", "fooba", "foobar"};
-  const char *out[] = {"",         "Zg==",     "Zm8=",    "Zm9v",
-                       "Zm9vYg==", "Zm9vYmE=", "Zm9vYmFy"};
-  for (int i = 0; i < 7; ++i)
-    EXPECT_EQ(base64(in[i], std::strlen(in[i])), out[i]) << in[i];
+  const char *out[] = {"", "Zg==", "Zm8=", "Zm9v", "Zm9vYg==", "Zm9vYmE=", "Zm9vYmFy"};
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(base64(in[i], std::strlen(in[i])), out[i]) << in[i];
 }
 
 TEST(MeshPayload, OneVertexPerCornerAndSeamsWhereUvsDisagree) {
@@ -54,18 +51,16 @@ TEST(MeshPayload, OneVertexPerCornerAndSeamsWhereUvsDisagree) {
   const auto j = mesh_payload(square(true), &split);
   EXPECT_EQ(shared.vertices, 4u);
   EXPECT_EQ(shared.triangles, 2u);
-  EXPECT_EQ(shared.seam_edges, 4u); // the square's border only
-  EXPECT_EQ(split.vertices, 6u);    // positions 0 and 2 carry two UVs each
-  EXPECT_EQ(split.seam_edges, 5u);  // the border and the diagonal
-  EXPECT_EQ(j["indices"].get<std::string>().size(),
-            base64(std::vector<std::uint32_t>(6)).size());
+  EXPECT_EQ(shared.seam_edges, 4u);  // the square's border only
+  EXPECT_EQ(split.vertices, 6u);     // positions 0 and 2 carry two UVs each
+  EXPECT_EQ(split.seam_edges, 5u);   // the border and the diagonal
+  EXPECT_EQ(j["indices"].get<std::string>().size(), base64(std::vector<std::uint32_t>(6)).size());
 }
 
 TEST(Downscale, HalvesByAveragingUntilSmallEnough) {
   Image im(8, 4, 3);
   for (int x = 0; x < 8; ++x)
-    for (int c = 0; c < 3; ++c)
-      im.at(x, 0, c) = im.at(x, 1, c) = x % 2;
+    for (int c = 0; c < 3; ++c) im.at(x, 0, c) = im.at(x, 1, c) = x % 2;
   const Image d = downscale_to(im, 4);
   EXPECT_EQ(d.width, 4);
   EXPECT_EQ(d.height, 2);
@@ -78,8 +73,7 @@ TEST(RunReport, FolderWithOnlySomeFilesGivesAPageThatShowsThem) {
   fs::create_directories(run / "views" / "01");
   Image render(32, 32, 3, 0.25f);
   save_png((run / "views" / "01" / "render.png").string(), render);
-  std::ofstream(run / "config.json")
-      << R"({"guide": {"prompt": "a red teapot", "seed": 7}})";
+  std::ofstream(run / "config.json") << R"({"guide": {"prompt": "a red teapot", "seed": 7}})";
   std::ofstream(run / "coverage.json") << R"({"some_new_key": 0.875})";
   std::ofstream(run / "summary.json") << "{not json";
   const std::size_t bytes = write_run_report(run);
@@ -87,25 +81,23 @@ TEST(RunReport, FolderWithOnlySomeFilesGivesAPageThatShowsThem) {
   EXPECT_EQ(bytes, html.size());
   EXPECT_NE(html.find("a red teapot"), std::string::npos);
   EXPECT_NE(html.find("some_new_key"),
-            std::string::npos); // unknown keys shown generically
+            std::string::npos);  // unknown keys shown generically
   EXPECT_NE(html.find("summary.json could not be read"), std::string::npos);
   EXPECT_NE(html.find("no mesh.glb or views/mesh.glb"), std::string::npos);
   EXPECT_NE(html.find("data:image/jpeg;base64,"),
-            std::string::npos); // view 1's render thumbnail
+            std::string::npos);  // view 1's render thumbnail
   EXPECT_NE(html.find("painted 1 of 10 views"), std::string::npos);
   EXPECT_NE(html.find("OrbitControls"),
-            std::string::npos); // three.js is embedded
+            std::string::npos);  // three.js is embedded
   EXPECT_EQ(html.find("<script src"), std::string::npos);
 }
 
 TEST(RunReport, NotAFolderIsAnError) {
-  EXPECT_THROW(write_run_report(test::temp_dir("report_none") / "missing"),
-               Error);
+  EXPECT_THROW(write_run_report(test::temp_dir("report_none") / "missing"), Error);
 }
 
 TEST(RunReport, DataCannotCloseTheScriptBlock) {
-  const std::string html =
-      report_html({{"title", "x"}, {"notes", {"</script><b>"}}});
+  const std::string html = report_html({{"title", "x"}, {"notes", {"</script><b>"}}});
   const auto data = html.find("id=\"report-data\">");
   ASSERT_NE(data, std::string::npos);
   EXPECT_EQ(html.find("</script><b>", data), std::string::npos);
@@ -119,8 +111,7 @@ TEST(WebAssets, MissingThreeJsIsAnErrorNamingThePackage) {
     report_html({{"title", "x"}});
     ADD_FAILURE() << "no error";
   } catch (const Error &e) {
-    EXPECT_NE(std::string(e.what()).find("libjs-three"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("libjs-three"), std::string::npos) << e.what();
   }
   ::unsetenv("TEXTURE_THREE_DIR");
 }
@@ -128,17 +119,14 @@ TEST(WebAssets, MissingThreeJsIsAnErrorNamingThePackage) {
 TEST(RunSummary, KeepsEarlierViewsOnResume) {
   const fs::path run = test::temp_dir("report_summary");
   RunSummary s;
-  s.views = {{1, 2.0, 1.5, 0.25, false},
-             {2, 3.0, 2.5, 0.25, false},
-             {3, 1.0, 0.5, 0.25, true}};
+  s.views = {{1, 2.0, 1.5, 0.25, false}, {2, 3.0, 2.5, 0.25, false}, {3, 1.0, 0.5, 0.25, true}};
   s.seconds_by_stage = {{"diffusion", 4.5}};
   write_run_summary(run, s);
   const auto j = nlohmann::json::parse(read(run / "summary.json"));
   EXPECT_EQ(j["views"].size(), 3u);
   EXPECT_GT(j["peak_rss_bytes"].get<double>(), 1e6);
   EXPECT_DOUBLE_EQ(j["seconds_by_stage"]["diffusion"].get<double>(), 4.5);
-  const auto earlier =
-      earlier_view_timings(run, 3); // resuming at view 3 repaints it
+  const auto earlier = earlier_view_timings(run, 3);  // resuming at view 3 repaints it
   ASSERT_EQ(earlier.size(), 2u);
   EXPECT_EQ(earlier[1].view, 2);
   EXPECT_DOUBLE_EQ(earlier[1].diffusion_s, 2.5);
@@ -147,16 +135,12 @@ TEST(RunSummary, KeepsEarlierViewsOnResume) {
 TEST(TrainingRecord, LossesMergeAcrossResumesAndTheConceptPageHasTheChart) {
   const fs::path concept_dir = test::temp_dir("report_concept");
   append_training_losses(concept_dir, 0, {1.f, 0.9f, 0.8f, 0.7f});
-  append_training_losses(
-      concept_dir, 2, {0.6f, 0.5f, 0.4f}); // resumed from the step-2 checkpoint
-  const auto j =
-      nlohmann::json::parse(read(concept_dir / "training" / "losses.json"));
+  append_training_losses(concept_dir, 2, {0.6f, 0.5f, 0.4f});  // resumed from the step-2 checkpoint
+  const auto j = nlohmann::json::parse(read(concept_dir / "training" / "losses.json"));
   EXPECT_EQ(j["step"], nlohmann::json({0, 1, 2, 3, 4}));
   EXPECT_FLOAT_EQ(j["loss"][2].get<float>(), 0.6f);
-  save_contact_sheet(concept_dir,
-                     std::vector<Image>(10, Image(16, 16, 3, 0.5f)));
-  const Image sheet =
-      load_image_rgb((concept_dir / "training" / "contact_sheet.png").string());
+  save_contact_sheet(concept_dir, std::vector<Image>(10, Image(16, 16, 3, 0.5f)));
+  const Image sheet = load_image_rgb((concept_dir / "training" / "contact_sheet.png").string());
   EXPECT_EQ(sheet.width, 8 * 128);
   EXPECT_EQ(sheet.height, 2 * 128);
   write_concept_report(concept_dir);
@@ -165,5 +149,5 @@ TEST(TrainingRecord, LossesMergeAcrossResumesAndTheConceptPageHasTheChart) {
   EXPECT_NE(html.find("\"loss\":[1.0,0.9"), std::string::npos);
 }
 
-} // namespace
-} // namespace texture::report
+}  // namespace
+}  // namespace texture::report

@@ -13,19 +13,20 @@
 
 namespace texture::report {
 
-std::string base64(const void *data, std::size_t size);
-template <typename T> std::string base64(const std::vector<T> &values) {
+std::string base64(const void* data, std::size_t size);
+template <typename T>
+std::string base64(const std::vector<T>& values) {
   return base64(values.data(), values.size() * sizeof(T));
 }
 
 // Halves the image (2x2 averages) while its longer side is more than
 // `max_side`.
-Image downscale_to(const Image &image, int max_side);
+Image downscale_to(const Image& image, int max_side);
 
-std::string png_data_uri(const Image &image);
-std::string jpeg_data_uri(const Image &image, int quality = 85);
+std::string png_data_uri(const Image& image);
+std::string jpeg_data_uri(const Image& image, int quality = 85);
 // An image file as a small JPEG thumbnail (longer side <= max_side); empty when
 // the file is missing or does not decode (a report shows what it can).
-std::string thumbnail_data_uri(const std::filesystem::path &path, int max_side);
+std::string thumbnail_data_uri(const std::filesystem::path& path, int max_side);
 
-} // namespace texture::report
+}  // namespace texture::report

@@ -9,18 +9,16 @@
 #pragma once
 
 #include <filesystem>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace texture::report {
 
 // The page's HTML. Reads three.js (and Chart.js when data has "learn") from
 // their packages (web_assets.h): an Error when they are not installed.
-std::string report_html(const nlohmann::json &data);
+std::string report_html(const nlohmann::json& data);
 
 // Writes report_html(data) atomically (a reader never sees half a page).
-void write_report_html(const std::filesystem::path &path,
-                       const nlohmann::json &data);
+void write_report_html(const std::filesystem::path& path, const nlohmann::json& data);
 
-} // namespace texture::report
+}  // namespace texture::report

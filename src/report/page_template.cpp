@@ -7,7 +7,7 @@
 
 namespace texture::report {
 
-const char *page_style() {
+const char* page_style() {
   return R"CSS(
 body{font:14px/1.4 system-ui,sans-serif;margin:0;background:#f4f4f4;color:#222}
 header{padding:8px 16px;background:#222;color:#eee}
@@ -20,7 +20,7 @@ main{padding:8px 16px}
 #atlas-pane{max-width:420px}
 #atlas-pane img{width:400px;height:400px;image-rendering:pixelated;border:1px solid #ccc;background:#fff}
 .controls label{margin-right:12px;white-space:nowrap}
-.controls{margin:6px 0}
+.controls{margin:6px 0;max-width:640px}
 #view-list button{margin:2px;padding:2px 6px}
 #view-list button.sel{background:#246;color:#fff}
 #view-detail figure{display:inline-block;margin:4px;text-align:center}
@@ -38,7 +38,7 @@ body.solo #viewer{position:fixed;left:0;top:0;width:100vw;height:100vh;border:0}
 )CSS";
 }
 
-const char *page_script() {
+const char* page_script() {
   return R"JS(
 (function () {
   'use strict';
@@ -306,7 +306,7 @@ const char *page_script() {
 )JS";
 }
 
-const char *page_body() {
+const char* page_body() {
   return R"HTML(
 <header><h1 id="title"></h1><div class="sub" id="subtitle"></div><div id="errors"></div></header>
 <main>
@@ -329,4 +329,4 @@ const char *page_body() {
 )HTML";
 }
 
-} // namespace texture::report
+}  // namespace texture::report

@@ -40,6 +40,8 @@ foreach(layer core image geometry io atlas render paint diffusion pipeline trans
 endforeach()
 # paint's tests also cover paint_adam (the reference's Adam solver and its fixture runners).
 target_link_libraries(texture_paint_tests PRIVATE texture_paint_adam)
+# transfer (the trainer) no longer depends on pipeline; its tests paint with it.
+target_link_libraries(texture_transfer_tests PRIVATE texture_pipeline)
 
 # Each layer includes only the layers its texture_module() DEPS allow (tests/layering.cmake).
 add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DLAYER_TABLE=${CMAKE_BINARY_DIR}/layers.cmake
@@ -50,7 +52,7 @@ set_tests_properties(layering PROPERTIES LABELS layering)
 file(GLOB cli_test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*_test.cpp")
 if(cli_test_sources)
   add_executable(texture_cli_tests ${cli_test_sources})
-  target_link_libraries(texture_cli_tests PRIVATE texture_transfer texture_test_support GTest::gtest_main)
+  target_link_libraries(texture_cli_tests PRIVATE texture_transfer texture_pipeline texture_test_support GTest::gtest_main)
   add_dependencies(texture_cli_tests texture)
   gtest_discover_tests(texture_cli_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS cli ENVIRONMENT "${TEXTURE_TEST_ENV}")
 endif()

@@ -51,7 +51,7 @@ TEST(FrontEnd, LightCommandsDoNotLoadLibtorch) {
   const std::string mesh = (test::source_dir() / "examples" / "vase.obj").string();
   const auto out = test::temp_dir("front-end-light");
   for (const std::string args : {std::string("--help"), "info " + shell_quote(mesh),
-                                 "convert " + shell_quote(mesh) + " -o " + shell_quote((out / "v.glb").string()),
+                                 "convert " + shell_quote(mesh) + " " + shell_quote((out / "v.glb").string()),
                                  std::string("project --help"), std::string("render --help")}) {
     const auto r = run_with_loader_log(args);
     EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.err.substr(0, 2000);
@@ -78,9 +78,9 @@ TEST(FrontEnd, HelpListsEveryCommandOfTheNetworkBinary) {
   const auto front = test::run_cli("--help");
   ASSERT_EQ(front.exit_code, 0);
   const std::string nn = run_capture(shell_quote(network_binary()) + " --help");
-  const std::string commands = section(nn, "SUBCOMMANDS:");
+  const std::string commands = section(nn, "Subcommands:");
   ASSERT_NE(commands.find("paint"), std::string::npos) << nn;
-  EXPECT_EQ(section(front.out, "SUBCOMMANDS:"), commands);
+  EXPECT_EQ(section(front.out, "Subcommands:"), commands);
 }
 
 TEST(FrontEnd, NetworkCommandsKeepOutputAndExitStatus) {

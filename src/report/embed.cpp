@@ -3,6 +3,9 @@
 #include <stb_image_write.h>
 
 #include <algorithm>
+#include <map>
+#include <mutex>
+#include <tuple>
 
 #include "image/image_io.h"
 
@@ -69,11 +72,35 @@ std::string jpeg_data_uri(const Image& image, int quality) {
 std::string thumbnail_data_uri(const std::filesystem::path& path, int max_side) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return {};
+  // The run page is rewritten after every view and shows every earlier view's images: without
+  // this cache, view n decodes and re-encodes 5 n PNGs. Keyed by the file's time and size, so a
+  // rewritten image (a resumed view) is encoded again.
+  using Key = std::tuple<std::string, int, std::filesystem::file_time_type, std::uintmax_t>;
+  static std::mutex mutex;
+  static std::map<Key, std::string> cache;
+  std::error_code time_ec, size_ec;
+  const auto time = std::filesystem::last_write_time(path, time_ec);
+  const auto size = std::filesystem::file_size(path, size_ec);
+  const bool cacheable = !time_ec && !size_ec;
+  const Key key{path.string(), max_side, time, size};
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (cacheable) {
+      const auto it = cache.find(key);
+      if (it != cache.end()) return it->second;
+    }
+  }
+  std::string uri;
   try {
-    return jpeg_data_uri(downscale_to(load_image_rgb(path.string()), max_side));
+    uri = jpeg_data_uri(downscale_to(load_image_rgb(path.string()), max_side));
   } catch (const std::exception&) {
     return {};
   }
+  if (cacheable) {
+    std::lock_guard<std::mutex> lock(mutex);
+    cache.emplace(key, uri);
+  }
+  return uri;
 }
 
 }  // namespace texture::report

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/safetensors.h"
+#include "cli/debug_run_check.h"
 #include "support/test_support.h"
 
 namespace texture {
@@ -16,43 +17,17 @@ namespace {
 namespace fs = std::filesystem;
 using test::shell_quote;
 
-double max_abs_diff(const TensorView& a, const TensorView& b) {
-  if (a.shape != b.shape) return INFINITY;
-  const auto x = a.to_f64(), y = b.to_f64();
-  double m = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) m = std::max(m, std::abs(x[i] - y[i]));
-  return m;
-}
-
-double atol_of(const SafetensorsFile& f, const std::string& name) { return std::stod(f.metadata().at("atol." + name)); }
-
-// Runs `debug run COMPONENT` and checks every expected output against the case.
-void check_component(const std::string& component, const fs::path& model, const fs::path& case_path,
-                     const std::vector<std::string>& outputs) {
-  const auto out = test::temp_dir("cli_" + component) / "out.safetensors";
-  const auto r = test::run_cli("debug run " + component + " --model " + shell_quote(model.string()) + " --case " +
-                               shell_quote(case_path.string()) + " -o " + shell_quote(out.string()));
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  auto got = SafetensorsFile::open(out.string());
-  auto expected = SafetensorsFile::open(case_path.string());
-  for (const auto& name : outputs) {
-    ASSERT_NE(got->find(name), nullptr) << name;
-    EXPECT_EQ(got->get(name).dtype, DType::F32);
-    EXPECT_LE(max_abs_diff(got->get(name), expected->get(name)), atol_of(*expected, name)) << component << " " << name;
-  }
-}
-
 TEST(NetworksCli, DebugRunUnetMatchesTheCase) {
   const auto ref = test::reference_dir();
-  check_component("unet", ref / "unet_depth", ref / "unet_depth" / "case_odd_size.safetensors", {"out_sample"});
-  check_component("unet", ref / "unet_inpaint", ref / "unet_inpaint" / "case_t981.safetensors", {"out_sample"});
+  test::check_debug_run("unet", ref / "unet_depth", ref / "unet_depth" / "case_odd_size.safetensors", {"out_sample"});
+  test::check_debug_run("unet", ref / "unet_inpaint", ref / "unet_inpaint" / "case_t981.safetensors", {"out_sample"});
 }
 
 TEST(NetworksCli, DebugRunVaeMatchesTheCases) {
   const auto ref = test::reference_dir() / "vae";
-  check_component("vae-encode", ref, ref / "case_encode_nonsquare.safetensors",
+  test::check_debug_run("vae-encode", ref, ref / "case_encode_nonsquare.safetensors",
                   {"moments", "mean", "logvar", "std", "sample", "sample_scaled"});
-  check_component("vae-decode", ref, ref / "case_decode_nonsquare.safetensors", {"image"});
+  test::check_debug_run("vae-decode", ref, ref / "case_decode_nonsquare.safetensors", {"image"});
 }
 
 TEST(NetworksCli, DebugRunErrorsAreOneLine) {

@@ -9,6 +9,7 @@
 #include "image/image.h"
 #include "image/image_io.h"
 #include "io/safetensors.h"
+#include "cli/debug_run_check.h"
 #include "support/test_support.h"
 
 namespace texture {
@@ -16,41 +17,17 @@ namespace {
 namespace fs = std::filesystem;
 using test::shell_quote;
 
-double max_abs_diff(const TensorView& a, const TensorView& b) {
-  if (a.shape != b.shape) return INFINITY;
-  const auto x = a.to_f64(), y = b.to_f64();
-  double m = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) m = std::max(m, std::abs(x[i] - y[i]));
-  return m;
-}
-
-void check_component(const std::string& component, const fs::path& model, const fs::path& case_path,
-                     const std::vector<std::string>& outputs) {
-  const auto out = test::temp_dir("cli_photo_" + component) / "out.safetensors";
-  const auto r = test::run_cli("debug run " + component + " --model " + shell_quote(model.string()) + " --case " +
-                               shell_quote(case_path.string()) + " -o " + shell_quote(out.string()));
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  auto got = SafetensorsFile::open(out.string());
-  auto expected = SafetensorsFile::open(case_path.string());
-  for (const auto& name : outputs) {
-    ASSERT_NE(got->find(name), nullptr) << name;
-    EXPECT_EQ(got->get(name).dtype, DType::F32);
-    const double atol = std::stod(expected->metadata().at("atol." + name));
-    EXPECT_LE(max_abs_diff(got->get(name), expected->get(name)), atol) << component << " " << name;
-  }
-}
-
 fs::path fixture(const std::string& name) { return test::reference_dir() / "depth_saliency" / name; }
 
 TEST(PhotoNetworksCli, DebugRunDepthEstimatorMatchesTheCases) {
-  check_component("depth-estimator", fixture("dpt_hybrid"), fixture("dpt_hybrid") / "case_2x64x64.safetensors",
+  test::check_debug_run("depth-estimator", fixture("dpt_hybrid"), fixture("dpt_hybrid") / "case_2x64x64.safetensors",
                   {"predicted_depth", "depth_map"});
-  check_component("depth-estimator", fixture("dpt_plain"), fixture("dpt_plain") / "case_1x96x96.safetensors",
+  test::check_debug_run("depth-estimator", fixture("dpt_plain"), fixture("dpt_plain") / "case_1x96x96.safetensors",
                   {"predicted_depth", "depth_map"});
 }
 
 TEST(PhotoNetworksCli, DebugRunSaliencyMatchesTheCase) {
-  check_component("saliency", fixture("u2netp"), fixture("u2netp") / "case_160x224.safetensors",
+  test::check_debug_run("saliency", fixture("u2netp"), fixture("u2netp") / "case_160x224.safetensors",
                   {"d0", "d1", "d2", "d3", "d4", "d5", "d6", "mask"});
 }
 

@@ -1,25 +1,30 @@
 #include "io/mesh_io.h"
 
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
-#include <iterator>
+#include <assimp/Importer.hpp>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <iterator>
+#include <optional>
 #include <unordered_map>
-
-#include <Eigen/Geometry>
-#include <assimp/Importer.hpp>
-#include <assimp/material.h>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "core/mapped_file.h"
 #include "image/image_io.h"
 #include "io/mesh_validate.h"
+#include "io/obj_reader.h"
+#include "io/off_reader.h"
+#include "io/polygon_soup.h"
 
 namespace fs = std::filesystem;
 
@@ -56,8 +61,8 @@ FloatKey<N> make_key(const float* v) {
   return k;
 }
 
-// Finds the texture file a material names: as written (relative to the mesh), else its
-// file name beside the mesh (exporters often write absolute paths of another machine).
+// Finds the texture file a material names: as written (relative to the mesh), else its file name
+// beside the mesh (exporters often write absolute paths of another machine).
 fs::path resolve_texture_path(const std::string& mesh_path, std::string reference) {
   std::replace(reference.begin(), reference.end(), '\\', '/');
   const fs::path dir = fs::path(mesh_path).parent_path();
@@ -96,6 +101,23 @@ Image to_rgb(const Image& in) {
   return out;
 }
 
+// `reference` is a texture file named by the mesh file at `path`.
+Material with_texture_file(Material out, const std::string& reference, const std::string& path, bool load_textures) {
+  const fs::path file = resolve_texture_path(path, reference);
+  out.diffuse_texture_path = fs::absolute(file).lexically_normal().string();
+  if (load_textures) {
+    std::error_code ec;
+    if (!fs::exists(file, ec))
+      fail_file(path, "material '" + out.name + "' references a missing texture " + file.string());
+    try {
+      out.diffuse_texture = load_image_rgb(file.string());
+    } catch (const Error& e) {  // name the mesh too: that is the file the user passed
+      fail_file(path, "material '" + out.name + "' texture: " + e.what());
+    }
+  }
+  return out;
+}
+
 Material convert_material(const aiScene& scene, const aiMaterial& m, const std::string& path, bool load_textures) {
   Material out;
   aiString name;
@@ -114,19 +136,7 @@ Material convert_material(const aiScene& scene, const aiMaterial& m, const std::
     if (load_textures) out.diffuse_texture = to_rgb(image_from_embedded(*embedded, what));
     return out;
   }
-  const fs::path file = resolve_texture_path(path, reference);
-  out.diffuse_texture_path = fs::absolute(file).lexically_normal().string();
-  if (load_textures) {
-    std::error_code ec;
-    if (!fs::exists(file, ec))
-      fail_file(path, "material '" + out.name + "' references a missing texture " + file.string());
-    try {
-      out.diffuse_texture = load_image_rgb(file.string());
-    } catch (const Error& e) {  // name the mesh too: that is the file the user passed
-      fail_file(path, "material '" + out.name + "' texture: " + e.what());
-    }
-  }
-  return out;
+  return with_texture_file(std::move(out), reference, path, load_textures);
 }
 
 // Flattens the scene graph: every mesh instance under a node, with its accumulated transform,
@@ -142,8 +152,8 @@ struct SceneFlattener {
 
   SceneFlattener(const aiScene& s, const std::string& p) : scene(s), path(p) {}
 
-  // Depth first with an explicit stack (children in file order): a deep chain of nodes must
-  // not exhaust the call stack.
+  // Depth first with an explicit stack (children in file order): a deep chain of nodes must not
+  // exhaust the call stack.
   void visit(const aiNode& root, const aiMatrix4x4& root_parent) {
     std::vector<std::pair<const aiNode*, aiMatrix4x4>> stack = {{&root, root_parent}};
     while (!stack.empty()) {
@@ -209,10 +219,10 @@ struct SceneFlattener {
   }
 };
 
-// Assimp's OFF reader does not skip comments ('#' to the end of a line, common in CGAL's files)
-// and misreads colour variants (COFF with RGB instead of RGBA). It reads this plain copy from
-// memory instead: "OFF", the counts, x y z per vertex, "n i0 .. in-1" per face (colours are not
-// used). The structure was checked by prevalidate_off, so every line has its tokens.
+// Assimp's OFF reader does not skip comments ('#' to the end of a line, common in CGAL's files) and
+// misreads colour variants (COFF with RGB instead of RGBA). It reads this plain copy from memory
+// instead: "OFF", the counts, x y z per vertex, "n i0 .. in-1" per face (colours are not used). The
+// structure was checked by prevalidate_off, so every line has its tokens.
 std::string off_for_assimp(const std::vector<std::uint8_t>& bytes) {
   std::vector<std::vector<std::string>> lines;
   std::string line;
@@ -231,8 +241,10 @@ std::string off_for_assimp(const std::vector<std::uint8_t>& bytes) {
     line.clear();
   };
   for (const std::uint8_t b : bytes) {
-    if (b == '\n') flush();
-    else line.push_back(static_cast<char>(b));
+    if (b == '\n')
+      flush();
+    else
+      line.push_back(static_cast<char>(b));
   }
   flush();
   std::vector<std::string> header = lines.at(0);
@@ -253,18 +265,10 @@ std::string off_for_assimp(const std::vector<std::uint8_t>& bytes) {
   return out;
 }
 
-}  // namespace
-
-const char* supported_mesh_extensions() { return ".obj .ply .off .stl .gltf .glb"; }
-
-Mesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
-  if (options.up != "y" && options.up != "z") fail("--up must be 'y' or 'z', not '" + options.up + "'");
-  require_regular_file(path);
-  const std::string ext = lower_extension(path);
-  static const char* const known[] = {".obj", ".ply", ".off", ".stl", ".gltf", ".glb"};
-  if (std::find(std::begin(known), std::end(known), ext) == std::end(known))
-    fail_file(path, "unsupported mesh format '" + ext + "' (supported: " + supported_mesh_extensions() + ")");
-  const std::vector<std::uint8_t> bytes = read_file_bytes(path);
+// Everything read_obj leaves to assimp: checked first (assimp trusts what files say), flattened
+// after. Materials and the per-position normals and UVs are resolved here.
+Mesh load_with_assimp(const std::string& path, const std::string& ext, const std::vector<std::uint8_t>& bytes,
+                      const MeshLoadOptions& options) {
   MeshCheckOptions check;
   check.allow_external_files = options.allow_external_files;
   MeshNotes notes;
@@ -291,22 +295,8 @@ Mesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   SceneFlattener flat(*scene, path);
   flat.visit(*scene->mRootNode, aiMatrix4x4());
   Mesh mesh = std::move(flat.mesh);
-  if (mesh.positions.empty()) fail_file(path, "no vertices");
-  if (mesh.faces.empty()) fail_file(path, "has vertices but no faces");
-  if (mesh.positions.size() > kMaxMeshElements || mesh.faces.size() > kMaxMeshElements)
-    fail_file(path, "mesh is too large");
-
-  bool any_area = false;
-  for (const auto& f : mesh.faces) {
-    const Eigen::Vector3f n = (mesh.positions[f[1]] - mesh.positions[f[0]]).cross(mesh.positions[f[2]] - mesh.positions[f[0]]);
-    if (n.squaredNorm() > 0.f) {
-      any_area = true;
-      break;
-    }
-  }
-  if (!any_area) fail_file(path, "all faces are degenerate (zero area)");
-
-  if (!flat.all_uvs) {  // partial UVs would leave some faces without a place in the atlas
+  if (!flat.all_uvs) {  // partial UVs would leave some faces without a place in
+                        // the atlas
     mesh.uvs.clear();
     mesh.uv_faces.clear();
   }
@@ -318,13 +308,85 @@ Mesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
     }
   }
   for (unsigned i = 0; i < scene->mNumMaterials; ++i)
-    mesh.materials.push_back(scene->mMaterials[i] ? convert_material(*scene, *scene->mMaterials[i], path, options.load_textures)
-                                                  : Material{});
+    mesh.materials.push_back(scene->mMaterials[i]
+                                 ? convert_material(*scene, *scene->mMaterials[i], path, options.load_textures)
+                                 : Material{});
+  return mesh;
+}
+
+}  // namespace
+
+const char* supported_mesh_extensions() { return ".obj .ply .off .stl .gltf .glb"; }
+
+namespace {
+
+Mesh load_mesh_using(const std::string& path, const MeshLoadOptions& options, bool native_readers) {
+  if (options.up != "y" && options.up != "z") fail("--up must be 'y' or 'z', not '" + options.up + "'");
+  require_regular_file(path);
+  const std::string ext = lower_extension(path);
+  static const char* const known[] = {".obj", ".ply", ".off", ".stl", ".gltf", ".glb"};
+  if (std::find(std::begin(known), std::end(known), ext) == std::end(known))
+    fail_file(path, "unsupported mesh format '" + ext + "' (supported: " + supported_mesh_extensions() + ")");
+  std::optional<ObjContents> obj;
+  std::optional<Mesh> off;
+  std::vector<std::uint8_t> bytes;
+  if ((ext == ".obj" || ext == ".off") && native_readers) {
+    const MappedFile file(path);
+    if (file.size() == 0) fail_file(path, "empty file");
+    if (ext == ".obj")
+      obj = read_obj(path, file.text());
+    else
+      off = read_off(path, file.text());
+    if (!obj && !off) bytes.assign(file.text().begin(), file.text().end());
+  } else {
+    bytes = read_file_bytes(path);
+    if (bytes.empty()) fail_file(path, "empty file");
+  }
+  Mesh mesh;
+  if (obj) {
+    mesh = mesh_from_polygon_soup(obj->soup, path);
+    for (const ObjMaterial& m : obj->materials) {
+      Material material;
+      material.name = m.name;
+      material.diffuse = m.diffuse;
+      mesh.materials.push_back(m.texture.empty()
+                                   ? material
+                                   : with_texture_file(std::move(material), m.texture, path, options.load_textures));
+    }
+  } else if (off) {
+    mesh = std::move(*off);
+  } else {
+    mesh = load_with_assimp(path, ext, bytes, options);
+  }
+  if (mesh.positions.empty()) fail_file(path, "no vertices");
+  if (mesh.faces.empty()) fail_file(path, "has vertices but no faces");
+  if (mesh.positions.size() > kMaxMeshElements || mesh.faces.size() > kMaxMeshElements)
+    fail_file(path, "mesh is too large");
+
+  bool any_area = false;
+  for (const auto& f : mesh.faces) {
+    const Eigen::Vector3f n =
+        (mesh.positions[f[1]] - mesh.positions[f[0]]).cross(mesh.positions[f[2]] - mesh.positions[f[0]]);
+    if (n.squaredNorm() > 0.f) {
+      any_area = true;
+      break;
+    }
+  }
+  if (!any_area) fail_file(path, "all faces are degenerate (zero area)");
+
   for (int& m : mesh.face_material)
     if (m < 0 || m >= static_cast<int>(mesh.materials.size())) m = 0;
   if (mesh.materials.empty()) mesh.face_material.clear();
   if (options.up == "z") convert_z_up_to_y_up(mesh);
   return mesh;
+}
+
+}  // namespace
+
+Mesh load_mesh(const std::string& path, const MeshLoadOptions& options) { return load_mesh_using(path, options, true); }
+
+Mesh load_mesh_with_assimp(const std::string& path, const MeshLoadOptions& options) {
+  return load_mesh_using(path, options, false);
 }
 
 }  // namespace texture

@@ -1,9 +1,10 @@
 // Assembles the self-contained report page: style, the embedded libraries, the
 // data as one JSON block, the page script (page_template.cpp). The data's keys
 // (all optional):
-//   title, subtitle, command, highlights {name: value}, files {file name:
-//   JSON}, notes [text], camera {fov_deg, look_at}, mesh (mesh_payload.h),
-//   texture (data: URI), views [{index, azimuth, polar, radius, direction,
+//   title, subtitle, highlights [[name, value]] (shown in this order; the row
+//   "command line" as code), files {file name: JSON}, notes [text], camera
+//   {fov_deg, look_at}, mesh (mesh_payload.h), texture (data: URI), views
+//   [{index, azimuth, polar, radius, direction, extra (a `--views auto` view),
 //   painted, seconds, images {render, trimap, input, output, atlas}: data:
 //   URIs}], learn {images [data: URI], losses {step [], loss []}}.
 #pragma once

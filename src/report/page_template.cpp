@@ -29,7 +29,7 @@ main{padding:8px 16px}
 table.facts{border-collapse:collapse;margin:4px 0 12px 0;font-size:12px}
 table.facts td{border:1px solid #ddd;padding:2px 6px;vertical-align:top;background:#fff}
 table.facts td.k{font-weight:bold;white-space:nowrap}
-pre.cmd{background:#fff;border:1px solid #ddd;padding:6px;white-space:pre-wrap;word-break:break-all}
+table.facts td.cmd{font-family:monospace;word-break:break-all}
 #sheet img{width:96px;height:96px;margin:2px;border:1px solid #ccc}
 #loss-box{width:640px;height:320px;background:#fff;border:1px solid #ccc}
 body.solo header,body.solo main>*:not(#viewer-row),body.solo #atlas-pane,body.solo .controls{display:none}
@@ -83,12 +83,14 @@ const char* page_script() {
     if (typeof v === 'object') return JSON.stringify(v);
     return String(v);
   }
+  // An object's keys, or [name, value] pairs in the order given (the run's facts).
   function factTable(obj) {
     var t = el('table', {class: 'facts'});
-    Object.keys(obj).forEach(function (k) {
-      var tr = el('tr'), v = obj[k];
+    var rows = Array.isArray(obj) ? obj : Object.keys(obj).map(function (k) { return [k, obj[k]]; });
+    rows.forEach(function (kv) {
+      var tr = el('tr'), k = kv[0], v = kv[1];
       tr.appendChild(el('td', {class: 'k'}, k));
-      var td = el('td');
+      var td = el('td', k === 'command line' ? {class: 'cmd'} : {});
       if (v && typeof v === 'object' && !Array.isArray(v) && Object.keys(v).length) td.appendChild(factTable(v));
       else td.textContent = valueText(v);
       tr.appendChild(td);
@@ -100,10 +102,6 @@ const char* page_script() {
   if (D.highlights && Object.keys(D.highlights).length) {
     facts.appendChild(el('h3', {}, 'Run'));
     facts.appendChild(factTable(D.highlights));
-  }
-  if (D.command) {
-    facts.appendChild(el('h3', {}, 'Command line'));
-    facts.appendChild(el('pre', {class: 'cmd'}, D.command));
   }
   Object.keys(D.files || {}).forEach(function (name) {
     var v = D.files[name];
@@ -198,7 +196,7 @@ const char* page_script() {
     (D.views || []).forEach(function (v, i) {
       var a = v.azimuth * Math.PI / 180, p = v.polar * Math.PI / 180, r = v.radius;
       var pos = new THREE.Vector3(r * Math.sin(p) * Math.sin(a), r * Math.cos(p), r * Math.sin(p) * Math.cos(a));
-      var dot = new THREE.Mesh(new THREE.SphereGeometry(0.03, 12, 8), new THREE.MeshBasicMaterial({color: v.painted ? 0x2060ff : 0xaaaaaa}));
+      var dot = new THREE.Mesh(new THREE.SphereGeometry(0.03, 12, 8), new THREE.MeshBasicMaterial({color: !v.painted ? 0xaaaaaa : v.extra ? 0xff8000 : 0x2060ff}));
       dot.position.copy(pos);
       dot.userData.view = i;
       markers.add(dot);
@@ -261,7 +259,7 @@ const char* page_script() {
     Array.prototype.forEach.call(list.children, function (b, j) { b.className = j === i ? 'sel' : ''; });
     detail.innerHTML = '';
     detail.appendChild(el('div', {}, 'view ' + v.index + ': azimuth ' + v.azimuth + ', polar ' + v.polar + ', radius ' + v.radius +
-                                      (v.direction ? ' (' + v.direction + ')' : '') + (v.seconds ? ', ' + valueText(v.seconds) + ' s' : '') +
+                                      (v.direction ? ' (' + v.direction + ')' : '') + (v.extra ? ', extra view (--views auto)' : '') + (v.seconds ? ', ' + valueText(v.seconds) + ' s' : '') +
                                       (v.painted ? '' : ' (not painted yet)')));
     names.forEach(function (n) {
       if (!v.images || !v.images[n[0]]) return;
@@ -273,7 +271,7 @@ const char* page_script() {
     if (moveCamera && window.textureViewer && !solo) window.textureViewer.setView(v.azimuth, v.polar, v.radius);
   }
   (D.views || []).forEach(function (v, i) {
-    var b = el('button', {}, String(v.index) + (v.direction ? ' ' + v.direction : ''));
+    var b = el('button', v.extra ? {title: 'extra view (--views auto)'} : {}, String(v.index) + (v.extra ? '+' : '') + (v.direction ? ' ' + v.direction : ''));
     b.addEventListener('click', function () { selectView(i); });
     list.appendChild(b);
   });

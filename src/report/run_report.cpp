@@ -92,6 +92,62 @@ std::string command_text(const std::optional<json>& run) {
   return c->dump();
 }
 
+// One view of the camera path: from config.json's schedule, or an extra view of
+// coverage.json.
+struct PathView {
+  ViewSpec spec;
+  std::string direction;
+  bool extra = false;
+};
+
+// coverage.json's views marked "extra" (0-based "index", painted into
+// views/NN/ with NN = index + 1) after the schedule. The schedule's views are
+// not taken from coverage.json: it only lists views already measured, and the
+// page also shows the views still to paint.
+void append_extra_views(const std::optional<json>& coverage, std::vector<PathView>& path, Notes& notes) {
+  if (!coverage || !coverage->is_object() || !coverage->contains("views") || !(*coverage)["views"].is_array()) return;
+  try {
+    for (const json& v : (*coverage)["views"]) {
+      if (!v.is_object() || !v.value("extra", false)) continue;
+      const int index = v.at("index").get<int>();
+      PathView p;
+      p.spec.azimuth_deg = v.at("azimuth_deg").get<float>();
+      p.spec.polar_deg = v.at("polar_deg").get<float>();
+      p.spec.radius = v.at("radius").get<float>();
+      p.direction = v.value("direction", std::string());
+      p.extra = true;
+      // The planner numbers extra views right after the schedule; one that
+      // does not follow (a coverage.json of another config) has no views/NN/
+      // of its own to show.
+      if (index != static_cast<int>(path.size())) {
+        notes.add("coverage.json: extra view " + std::to_string(index + 1) + " does not follow the " +
+                  std::to_string(path.size()) + " views before it (left out)");
+        continue;
+      }
+      path.push_back(p);
+    }
+  } catch (const std::exception& e) {
+    notes.add(std::string("coverage.json's extra views could not be read: ") + e.what());
+  }
+}
+
+// RUN/coverage.json's totals in words ("" when it has none).
+std::string coverage_text(const std::optional<json>& coverage) {
+  const json* unseen = first_key(coverage, {"unseen_fraction"});
+  const json* grazing = first_key(coverage, {"grazing_fraction"});
+  if (!unseen || !unseen->is_number()) return {};
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "unseen %.2f%%", 100.0 * unseen->get<double>());
+  std::string out = buf;
+  if (grazing && grazing->is_number()) {
+    std::snprintf(buf, sizeof buf, ", grazing %.2f%%", 100.0 * grazing->get<double>());
+    out += buf;
+  }
+  if (const json* extra = first_key(coverage, {"extra_views"}); extra && extra->is_number_integer())
+    out += ", " + std::to_string(extra->get<int>()) + " extra view(s)";
+  return out;
+}
+
 std::string megabytes(double bytes) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.0f MB", bytes / 1e6);
@@ -128,20 +184,29 @@ std::size_t write_run_report(const fs::path& run_dir, const Mesh* mesh_in, const
   data["title"] =
       "texture.cpp " + kind + ": " + (config.guide.prompt.empty() ? run_dir.filename().string() : config.guide.prompt);
 
-  // Views: the config's camera path, with what each painted view left in
+  // Views: the config's camera path, then the extra views `--views auto` chose
+  // (recorded only in coverage.json), with what each painted view left in
   // views/NN/.
+  std::vector<PathView> path;
+  for (const ViewSpec& v : config.camera.views) {
+    PathView p{v, {}, false};
+    try {
+      p.direction = direction_word(v, config.camera);
+    } catch (const std::exception&) {
+    }
+    path.push_back(p);
+  }
+  append_extra_views(coverage, path, notes);
   json views = json::array();
   int painted = 0;
   std::string latest_atlas;
-  for (size_t i = 0; i < config.camera.views.size(); ++i) {
-    const ViewSpec& v = config.camera.views[i];
+  for (size_t i = 0; i < path.size(); ++i) {
+    const ViewSpec& v = path[i].spec;
     const int index = static_cast<int>(i) + 1;
     const fs::path dir = run_dir / "views" / view_folder_name(index);
     json view = {{"index", index}, {"azimuth", v.azimuth_deg}, {"polar", v.polar_deg}, {"radius", v.radius}};
-    try {
-      view["direction"] = direction_word(v, config.camera);
-    } catch (const std::exception&) {
-    }
+    if (!path[i].direction.empty()) view["direction"] = path[i].direction;
+    if (path[i].extra) view["extra"] = true;
     json images = json::object();
     for (const char* name : {"render", "trimap", "input", "output", "atlas"}) {
       const std::string uri = thumbnail_data_uri(dir / (std::string(name) + ".png"), kThumbnailSide);
@@ -181,28 +246,36 @@ std::size_t write_run_report(const fs::path& run_dir, const Mesh* mesh_in, const
   else if (!latest_atlas.empty())
     data["texture"] = file_data_uri(latest_atlas, "image/png");
 
-  const int total = static_cast<int>(config.camera.views.size());
+  const int total = static_cast<int>(path.size());
   data["subtitle"] = run_dir.string() + " | " +
                      (finished ? "complete"
                                : "painted " + std::to_string(painted) + " of " + std::to_string(total) +
                                      " views (continue with --resume)") +
                      " | page written " + now_text();
 
-  json highlights = json::object();
-  highlights["prompt"] = config.guide.prompt;
-  highlights["seed"] = config.guide.seed;
-  highlights["views painted"] = std::to_string(painted) + " / " + std::to_string(total);
-  highlights["texture size"] = config.atlas.texture_size;
-  if (const json* m = first_key(run_json, {"models", "model", "depth_model"})) highlights["models"] = *m;
-  if (const json* s = first_key(summary, {"seconds"})) highlights["time (s)"] = *s;
-  if (const json* s = first_key(summary, {"seconds_by_stage"})) highlights["time split (s)"] = *s;
-  if (const json* s = first_key(summary, {"diffusion_parts"})) highlights["diffusion split (s)"] = *s;
+  // The facts in the order people look for them (a JSON object would sort
+  // them by name): what was asked, what painted it, what it cost, how much it
+  // saw, then the rest.
+  json highlights = json::array();
+  const auto fact = [&highlights](const std::string& name, const json& value) {
+    highlights.push_back(json::array({name, value}));
+  };
+  fact("prompt", config.guide.prompt);
+  fact("seed", config.guide.seed);
+  if (const json* m = first_key(run_json, {"models", "model", "depth_model"})) fact("models", *m);
+  if (const json* s = first_key(summary, {"seconds"})) fact("time (s)", *s);
+  if (const json* s = first_key(summary, {"seconds_by_stage"})) fact("time split (s)", *s);
+  if (const json* s = first_key(summary, {"diffusion_parts"})) fact("diffusion split (s)", *s);
   if (const json* s = first_key(summary, {"peak_rss_bytes"}); s && s->is_number())
-    highlights["peak memory (RSS)"] = megabytes(s->get<double>());
+    fact("peak memory (RSS)", megabytes(s->get<double>()));
   if (const json* c = first_key(coverage, {"coverage", "covered_fraction", "fraction", "covered"}))
-    highlights["coverage"] = *c;
+    fact("coverage", *c);
+  else if (const std::string text = coverage_text(coverage); !text.empty())
+    fact("coverage", text);
+  if (const std::string command = command_text(run_json); !command.empty()) fact("command line", command);
+  fact("views painted", std::to_string(painted) + " / " + std::to_string(total));
+  fact("texture size", config.atlas.texture_size);
   data["highlights"] = std::move(highlights);
-  data["command"] = command_text(run_json);
 
   json files = json::object();
   if (config_json) files["config.json"] = *config_json;
@@ -271,8 +344,9 @@ std::size_t write_mesh_viewer(const std::string& mesh_path, const std::string& t
       }
     if (textured > 1) data["notes"] = {"the mesh has several textures; the page shows the first"};
   }
-  data["highlights"] = {
-      {"vertices", stats.vertices}, {"triangles", stats.triangles}, {"UV seam edges", stats.seam_edges}};
+  data["highlights"] =
+      json::array({json::array({"vertices", stats.vertices}), json::array({"triangles", stats.triangles}),
+                   json::array({"UV seam edges", stats.seam_edges})});
   const std::string html = report_html(data);
   write_text_atomically(out, html);
   return html.size();

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/method_config.h"
 #include "image/image_io.h"
 #include "report/embed.h"
 #include "report/mesh_payload.h"
@@ -90,6 +91,77 @@ TEST(RunReport, FolderWithOnlySomeFilesGivesAPageThatShowsThem) {
   EXPECT_NE(html.find("OrbitControls"),
             std::string::npos);  // three.js is embedded
   EXPECT_EQ(html.find("<script src"), std::string::npos);
+}
+
+// The page's data block (page.h), parsed back.
+nlohmann::json page_data(const std::string& html) {
+  const std::string open = "id=\"report-data\">";
+  const auto begin = html.find(open);
+  const auto end = html.find("</script>", begin);
+  if (begin == std::string::npos || end == std::string::npos) return {};
+  return nlohmann::json::parse(html.substr(begin + open.size(), end - begin - open.size()));
+}
+
+// Issue 17: with `--views auto` the views after the schedule exist only in
+// coverage.json and views/NN/; the page lists them after config.json's ten.
+TEST(RunReport, ExtraViewsOfCoverageJsonAreListedAfterTheSchedule) {
+  const fs::path run = test::temp_dir("report_extra_views");
+  std::ofstream(run / "config.json") << R"({"guide": {"prompt": "a pit"}, "coverage": {"views": "auto"}})";
+  nlohmann::json views = nlohmann::json::array();
+  const MethodConfig defaults;
+  for (std::size_t i = 0; i < defaults.camera.views.size(); ++i)
+    views.push_back({{"index", i},
+                     {"azimuth_deg", defaults.camera.views[i].azimuth_deg},
+                     {"polar_deg", defaults.camera.views[i].polar_deg},
+                     {"radius", defaults.camera.views[i].radius},
+                     {"extra", false}});
+  const int extra_index = static_cast<int>(defaults.camera.views.size());
+  views.push_back({{"index", extra_index},
+                   {"azimuth_deg", 30.0},
+                   {"polar_deg", 165.0},
+                   {"radius", 1.25},
+                   {"direction", "bottom"},
+                   {"extra", true}});
+  std::ofstream(run / "coverage.json")
+      << nlohmann::json({{"unseen_fraction", 0.001}, {"extra_views", 1}, {"views", views}}).dump();
+  const fs::path extra_dir = run / "views" / std::to_string(extra_index + 1);  // "11"
+  fs::create_directories(extra_dir);
+  save_png((extra_dir / "render.png").string(), Image(32, 32, 3, 0.5f));
+  fs::create_directories(run / "views" / "01");
+  save_png((run / "views" / "01" / "render.png").string(), Image(32, 32, 3, 0.5f));
+
+  write_run_report(run);
+  const auto data = page_data(read(run / "report.html"));
+  ASSERT_EQ(data.at("views").size(), defaults.camera.views.size() + 1);
+  const auto& v = data["views"].back();
+  EXPECT_EQ(v.at("index"), extra_index + 1);
+  EXPECT_TRUE(v.value("extra", false));
+  EXPECT_FLOAT_EQ(v.at("polar").get<float>(), 165.f);
+  EXPECT_FLOAT_EQ(v.at("azimuth").get<float>(), 30.f);
+  EXPECT_EQ(v.at("direction"), "bottom");
+  EXPECT_TRUE(v.at("painted").get<bool>());
+  EXPECT_TRUE(v.at("images").contains("render"));
+  EXPECT_FALSE(data["views"][0].value("extra", false));
+  EXPECT_NE(data.at("subtitle").get<std::string>().find("painted 2 of 11 views"), std::string::npos);
+}
+
+// The run's facts in reading order (not sorted by name).
+TEST(RunReport, FactsComeInReadingOrder) {
+  const fs::path run = test::temp_dir("report_fact_order");
+  std::ofstream(run / "config.json") << R"({"guide": {"prompt": "a red teapot", "seed": 7}})";
+  std::ofstream(run / "run.json") << R"({"models": {"diffusion": "m"}, "command_line": ["texture", "paint", "x.obj"]})";
+  std::ofstream(run / "summary.json") << R"({"seconds": 12.5, "peak_rss_bytes": 2e9})";
+  std::ofstream(run / "coverage.json") << R"({"unseen_fraction": 0.0125, "grazing_fraction": 0.03, "extra_views": 0})";
+  write_run_report(run);
+  const auto data = page_data(read(run / "report.html"));
+  std::vector<std::string> names;
+  for (const auto& kv : data.at("highlights")) names.push_back(kv.at(0).get<std::string>());
+  const std::vector<std::string> first = {"prompt",   "seed",        "models", "time (s)", "peak memory (RSS)",
+                                          "coverage", "command line"};
+  ASSERT_GE(names.size(), first.size());
+  EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + first.size()), first);
+  EXPECT_EQ(data["highlights"][5][1], "unseen 1.25%, grazing 3.00%, 0 extra view(s)");
+  EXPECT_EQ(data["highlights"][6][1], "texture paint x.obj");
 }
 
 TEST(RunReport, NotAFolderIsAnError) {

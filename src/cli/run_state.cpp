@@ -164,6 +164,10 @@ RunPlan plan_resume(PaintCliOptions& o, const GivenFlags& given, const std::stri
   o.background = r.option("background", background_record(o.background), m.options.background);
   o.turntable_frames = r.option("turntable-frames", o.turntable_frames, m.options.turntable_frames);
   o.no_view_images = !r.option("no-view-images", !o.no_view_images, m.options.save_view_images);
+  // The trust the first call gave the mesh's external glTF files holds for the
+  // run (its mesh is checked by hash above); giving the flag again to a run
+  // that did not record it changes nothing, since that mesh loaded without it.
+  o.allow_external_files = o.allow_external_files || m.options.allow_external_files;
   if (edit) {
     edit->texture = r.file(edit->texture, given.count("texture") != 0, m.edit.texture, m.edit.texture_hash, "texture");
     if (m.edit.scribble.empty() && given.count("scribble")) r.conflict("--scribble: the run is a text refinement");
@@ -289,7 +293,8 @@ RunPlan plan_run(PaintCliOptions& o, const GivenFlags& given, const std::vector<
   m.depth_model = record_of(diffusion::identify_model(o.depth_model));
   if (!o.inpaint_model.empty()) m.inpaint_model = record_of(diffusion::identify_model(o.inpaint_model));
   m.concept_dir = o.concept_dir.empty() ? "" : absolute(o.concept_dir);
-  m.options = {o.up, o.unwrap, background_record(o.background), o.turntable_frames, !o.no_view_images};
+  m.options = {
+      o.up, o.unwrap, background_record(o.background), o.turntable_frames, !o.no_view_images, o.allow_external_files};
   if (edit) {
     m.edit.texture = absolute(edit->texture);
     m.edit.texture_hash = file_content_hash(edit->texture);

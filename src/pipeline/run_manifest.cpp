@@ -57,7 +57,8 @@ void save_run_manifest(const fs::path& run_dir, const RunManifest& m) {
               {"unwrap", m.options.unwrap},
               {"background", m.options.background},
               {"turntable_frames", m.options.turntable_frames},
-              {"save_view_images", m.options.save_view_images}}},
+              {"save_view_images", m.options.save_view_images},
+              {"allow_external_files", m.options.allow_external_files}}},
             {"config", config}};
   if (m.command == "edit")
     j["edit"] = {{"texture", m.edit.texture},
@@ -103,6 +104,7 @@ std::optional<RunManifest> load_run_manifest(const fs::path& run_dir) {
   m.options.background = field<std::string>(o, "background", path, "");
   m.options.turntable_frames = field<int>(o, "turntable_frames", path, 8);
   m.options.save_view_images = field<bool>(o, "save_view_images", path, true);
+  m.options.allow_external_files = field<bool>(o, "allow_external_files", path, false);
   const auto config = j.find("config");
   if (config == j.end()) fail_file(path, "no 'config'");
   try {

@@ -13,7 +13,8 @@
 //   weights_hash} concept               the concept folder (absolute), or ""
 //   options               the flags that are not MethodConfig keys: up, unwrap,
 //   background,
-//                         turntable_frames, save_view_images
+//                         turntable_frames, save_view_images,
+//                         allow_external_files
 //   config                the effective MethodConfig (the same as
 //   RUN/config.json) edit                  edit runs: {texture, texture_hash,
 //   scribble, scribble_hash, source_run}
@@ -44,6 +45,7 @@ struct RunOptionsRecord {
   std::string background;  // a colour, or an image path (absolute)
   int turntable_frames = 8;
   bool save_view_images = true;
+  bool allow_external_files = false;  // --allow-external-files: the mesh's glTF URIs may leave its folder
 };
 
 struct EditRecord {

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -193,6 +194,48 @@ TEST(RunStateCli, ConceptPaintsWithItsRecordedBaseModel) {
   ::unsetenv("HF_HUB_CACHE");
   EXPECT_EQ(old.exit_code, 1);
   EXPECT_NE(old.err.find("stabilityai/stable-diffusion-2-depth"), std::string::npos) << old.err;
+}
+
+// Issue 15: --allow-external-files is recorded in run.json, so a glTF whose
+// buffer lies outside its folder resumes with `paint --resume RUN` alone.
+TEST(RunStateCli, AllowExternalFilesIsRecordedAndResumedAlone) {
+  const fs::path dir = test::temp_dir("run_state_cli_external");
+  fs::create_directories(dir / "model");
+  fs::create_directories(dir / "buffers");
+  // A unit cube: 8 float positions (96 bytes), 36 uint16 indices (72 bytes), in
+  // ../buffers/cube.bin.
+  std::string bin;
+  for (int i = 0; i < 8; ++i) {
+    const float p[3] = {(i & 1) - 0.5f, ((i >> 1) & 1) - 0.5f, ((i >> 2) & 1) - 0.5f};
+    bin.append(reinterpret_cast<const char*>(p), sizeof p);
+  }
+  const std::uint16_t faces[36] = {0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5, 0, 1, 5, 0, 5, 4,
+                                   2, 6, 7, 2, 7, 3, 0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6};
+  bin.append(reinterpret_cast<const char*>(faces), sizeof faces);
+  test::write_text(dir / "buffers" / "cube.bin", bin);
+  const fs::path mesh = dir / "model" / "cube.gltf", run = dir / "run";
+  test::write_text(mesh, R"({"asset": {"version": "2.0"},
+    "buffers": [{"byteLength": 168, "uri": "../buffers/cube.bin"}],
+    "bufferViews": [{"buffer": 0, "byteLength": 96}, {"buffer": 0, "byteOffset": 96, "byteLength": 72}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3",
+                   "min": [-0.5, -0.5, -0.5], "max": [0.5, 0.5, 0.5]},
+                  {"bufferView": 1, "componentType": 5123, "count": 36, "type": "SCALAR"}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+    "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0})");
+  const std::string first = "paint " + q(mesh) + " --prompt 'a wooden crate' --config " +
+                            q(test::fast_paint_config(dir)) + " --views '0,60,1.5;180,60,1.5'" +
+                            test::tiny_model_args() + " --turntable-frames 0 -q --stop-after 1 -o ";
+  const auto refused = test::run_cli(first + q(dir / "refused"));
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.err.find("outside the model's folder"), std::string::npos) << refused.err;
+
+  const auto r1 = test::run_cli(first + q(run) + " --allow-external-files", 600);
+  ASSERT_EQ(r1.exit_code, 0) << r1.err;
+  EXPECT_EQ(read_json(run / "run.json")["options"]["allow_external_files"], true);
+  EXPECT_FALSE(fs::exists(run / "texture.png"));
+  const auto resumed = test::run_cli("paint --resume " + q(run) + " -q", 600);
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_TRUE(fs::is_regular_file(run / "texture.png"));
 }
 
 }  // namespace

@@ -37,6 +37,8 @@ find_package(ZLIB REQUIRED)
 find_package(yaml-cpp REQUIRED)  # YAML configs (--config FILE.yaml)
 find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
 find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsShiftSolver.h REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBEXIF REQUIRED IMPORTED_TARGET libexif)  # photos' EXIF orientation (Debian libexif-dev)
 add_library(texture_stb INTERFACE)  # header-only: stb_image / stb_image_write / stb_image_resize
 target_include_directories(texture_stb INTERFACE ${STB_INCLUDE_DIR})
 add_library(texture_spectra INTERFACE)  # header-only eigen solvers
@@ -106,7 +108,7 @@ endfunction()
 
 texture_module(core DEPS nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
 target_compile_definitions(texture_core PUBLIC TEXTURE_VERSION="${PROJECT_VERSION}")
-texture_module(image DEPS texture_core texture_stb)
+texture_module(image DEPS texture_core texture_stb PkgConfig::LIBEXIF)
 texture_module(geometry DEPS texture_image Eigen3::Eigen texture_spectra)
 texture_module(io DEPS texture_geometry texture_image texture_stb assimp::assimp ZLIB::ZLIB)
 # Debian's assimp decodes Draco-compressed glTF with libdraco; the pre-check decodes it with the

@@ -11,6 +11,7 @@ packages=(
   libeigen3-dev         # geometry and sparse solvers (LSCM, Laplacian)
   libspectra-dev        # shift-invert eigen solver (spectral augmentation)
   libstb-dev            # PNG / JPEG in, PNG out
+  libexif-dev           # EXIF orientation of photos (image/photo_orientation.h)
   nlohmann-json3-dev    # configs, glTF JSON, safetensors headers
   libcli11-dev          # command line
   libyaml-cpp-dev       # YAML configs

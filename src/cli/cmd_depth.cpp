@@ -14,6 +14,7 @@
 #include "diffusion/saliency.h"
 #include "image/image_io.h"
 #include "image/ops.h"
+#include "image/photo_orientation.h"
 
 namespace texture::cli {
 namespace {
@@ -30,7 +31,7 @@ void normalise_to_unit(Image& d) {
 }
 
 void run_depth(const DepthArgs& a) {
-  const Image rgb = load_image(a.image);
+  const Image rgb = load_photo(a.image);
   diffusion::DepthEstimatorOptions o;
   o.dtype = a.dtype;
   o.device = a.device;
@@ -78,7 +79,7 @@ void setup_segment(CLI::App& app) {
   cmd->add_option("--dtype", a->dtype, "fp32 (default) | bf16 | auto")->check(CLI::IsMember({"fp32", "bf16", "auto"}));
   cmd->add_option("--device", a->device, "auto | cpu | cuda");
   cmd->callback([a] {
-    const Image rgb = load_image(a->image);
+    const Image rgb = load_photo(a->image);
     diffusion::DepthEstimatorOptions o;
     o.dtype = a->dtype;
     o.device = a->device;

@@ -12,6 +12,7 @@
 #include "geometry/augment.h"
 #include "image/image_io.h"
 #include "image/ops.h"
+#include "image/photo_orientation.h"
 #include "transfer/dataset.h"
 
 namespace fs = std::filesystem;
@@ -282,7 +283,7 @@ std::vector<Photo> load_photos(const std::vector<std::string>& paths, const Meth
   std::vector<Photo> photos;
   for (std::size_t i = 0; i < paths.size(); ++i) {
     const std::string& path = paths[i];
-    const Image file = load_image(path);
+    const Image file = load_photo(path);  // as displayed (EXIF orientation)
     if (file.width < kMinPhotoSide || file.height < kMinPhotoSide)
       fail_file(path, std::to_string(file.width) + "x" + std::to_string(file.height) +
                           " pixels is too small for a photo (at least " + std::to_string(kMinPhotoSide) +
@@ -293,7 +294,7 @@ std::vector<Photo> load_photos(const std::vector<std::string>& paths, const Meth
     p.source_width = file.width, p.source_height = file.height;
     const auto mask = masks.find(fs::path(path).stem().string());
     if (mask != masks.end()) {
-      p.matte = mask_from_file(load_image(mask->second));
+      p.matte = mask_from_file(load_photo(mask->second));  // as displayed, like the photo
       if (p.matte.width != file.width || p.matte.height != file.height)
         fail_file(mask->second, "mask is " + std::to_string(p.matte.width) + "x" + std::to_string(p.matte.height) +
                                     " but the photo " + path + " is " + std::to_string(file.width) + "x" +

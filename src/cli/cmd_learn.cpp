@@ -66,6 +66,7 @@ void run_photos(const LearnArgs& a, const MethodConfig& config, TrainerOptions t
     std::fprintf(stderr, ", from step %lld to %lld\n", static_cast<long long>(trainer.steps_done()), steps);
   }
   const TrainReport r = trainer.train(examples, steps);
+  record_training_report(a.out, dataset, r, a.quiet);  // losses.json, the photos' sheet, report.html
   if (r.interrupted) {
     std::fprintf(stderr, "learn: interrupted at step %lld; continue with --resume\n", static_cast<long long>(r.steps_done));
     return;

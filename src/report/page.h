@@ -6,7 +6,8 @@
 //   {fov_deg, look_at}, mesh (mesh_payload.h), texture (data: URI), views
 //   [{index, azimuth, polar, radius, direction, extra (a `--views auto` view),
 //   painted, seconds, images {render, trimap, input, output, atlas}: data:
-//   URIs}], learn {images [data: URI], losses {step [], loss []}}.
+//   URIs}], learn {images [data: URI], photos [{file, path, width, height, mask,
+//   direction}], losses {step [], loss []}}.
 #pragma once
 
 #include <filesystem>

@@ -30,7 +30,7 @@ table.facts{border-collapse:collapse;margin:4px 0 12px 0;font-size:12px}
 table.facts td{border:1px solid #ddd;padding:2px 6px;vertical-align:top;background:#fff}
 table.facts td.k{font-weight:bold;white-space:nowrap}
 table.facts td.cmd{font-family:monospace;word-break:break-all}
-#sheet img{width:96px;height:96px;margin:2px;border:1px solid #ccc}
+#sheet img{max-width:100%;margin:2px;border:1px solid #ccc}
 #loss-box{width:640px;height:320px;background:#fff;border:1px solid #ccc}
 body.solo header,body.solo main>*:not(#viewer-row),body.solo #atlas-pane,body.solo .controls{display:none}
 body.solo main{padding:0}
@@ -127,7 +127,10 @@ const char* page_script() {
   var unlitMat, litMat;
   function render() { if (renderer) renderer.render(scene, camera); }
   if (!D.mesh) {
-    box.appendChild(el('p', {}, 'No mesh in this report.'));
+    // A concept's page has no mesh to show: its training comes first.
+    if (D.learn && !D.texture) document.getElementById('viewer-row').style.display = 'none';
+    else box.appendChild(el('p', {}, 'No mesh in this report.'));
+    if (!D.texture) markReady('mesh');  // nothing to wait for
   } else {
     renderer = new THREE.WebGLRenderer({antialias: !solo, preserveDrawingBuffer: true});
     renderer.setPixelRatio(solo ? 1 : (window.devicePixelRatio || 1));
@@ -283,6 +286,16 @@ const char* page_script() {
   if (D.learn) {
     var sheet = document.getElementById('sheet');
     (D.learn.images || []).forEach(function (src) { sheet.appendChild(el('img', {src: src})); });
+    if ((D.learn.photos || []).length) {
+      // `learn --images`: the photos in the sheet's order.
+      var ol = el('ol', {id: 'photo-list'});
+      D.learn.photos.forEach(function (p) {
+        ol.appendChild(el('li', {title: p.path || ''}, (p.file || p.path) + ' (' + p.width + 'x' + p.height +
+                                                       (p.mask ? ', mask: ' + p.mask : '') +
+                                                       (p.direction ? ', ' + p.direction : '') + ')'));
+      });
+      sheet.appendChild(ol);
+    }
     var L = D.learn.losses;
     if (L && L.step && L.step.length && window.Chart) {
       new Chart(document.getElementById('loss'), {

@@ -305,6 +305,8 @@ std::size_t write_concept_report(const fs::path& concept_dir) {
   else
     notes.add("no training/contact_sheet.png");
   learn["images"] = std::move(images);
+  if (auto photos = read_json(concept_dir / "training" / "photos.json", notes); photos && photos->is_array())
+    learn["photos"] = *photos;
   if (auto losses = read_json(concept_dir / "training" / "losses.json", notes))
     learn["losses"] = *losses;
   else

@@ -29,9 +29,10 @@ std::filesystem::path prepared_mesh_path(const std::filesystem::path& run_dir);
 std::size_t write_run_report(const std::filesystem::path& run_dir, const Mesh* mesh = nullptr,
                              const Image* texture = nullptr);
 
-// Writes CONCEPT/report.html: contact sheet of CONCEPT/training/images/*.png
-// (when present), the loss curve of CONCEPT/training/losses.json, the concept's
-// JSON files.
+// Writes CONCEPT/report.html: the contact sheet CONCEPT/training/contact_sheet.png
+// (when present) with the photos of CONCEPT/training/photos.json listed under it
+// (`learn --images`), the loss curve of CONCEPT/training/losses.json, the
+// concept's JSON files.
 std::size_t write_concept_report(const std::filesystem::path& concept_dir);
 
 struct ViewerPageOptions {

@@ -8,6 +8,7 @@
 #include "core/file_util.h"
 #include "image/image_io.h"
 #include "image/ops.h"
+#include "report/embed.h"
 
 namespace fs = std::filesystem;
 
@@ -48,10 +49,16 @@ Image contact_sheet(const std::vector<Image>& images, int tile) {
   const int cols = std::max(1, std::min(n, 8)), rows = std::max(1, (n + cols - 1) / cols);
   Image sheet(cols * tile, rows * tile, 3, 1.f);
   for (int i = 0; i < n; ++i) {
-    const Image small = resize_bilinear(images[i], tile, tile);
-    const int ox = (i % cols) * tile, oy = (i / cols) * tile;
-    for (int y = 0; y < tile; ++y)
-      for (int x = 0; x < tile; ++x)
+    // Photos are rarely square: fit, centred on white. Halving first
+    // (downscale_to averages) keeps a 4000 px photo from aliasing.
+    const Image& im = images[i];
+    const float scale = static_cast<float>(tile) / std::max(im.width, im.height);
+    const int w = std::max(1, static_cast<int>(im.width * scale + 0.5f));
+    const int h = std::max(1, static_cast<int>(im.height * scale + 0.5f));
+    const Image small = resize_bilinear(downscale_to(im, 2 * tile), w, h);
+    const int ox = (i % cols) * tile + (tile - w) / 2, oy = (i / cols) * tile + (tile - h) / 2;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
         for (int c = 0; c < 3; ++c) sheet.at(ox + x, oy + y, c) = small.at(x, y, std::min(c, small.channels - 1));
   }
   return sheet;
@@ -61,6 +68,19 @@ void save_contact_sheet(const fs::path& concept_dir, const std::vector<Image>& i
   if (images.empty()) return;
   fs::create_directories(concept_dir / "training");
   save_png((concept_dir / "training" / "contact_sheet.png").string(), contact_sheet(images));
+}
+
+void save_training_photos(const fs::path& concept_dir, const std::vector<TrainingPhoto>& photos) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& p : photos)
+    list.push_back({{"file", fs::path(p.path).filename().string()},
+                    {"path", p.path},
+                    {"width", p.width},
+                    {"height", p.height},
+                    {"mask", p.mask_source},
+                    {"direction", p.direction}});
+  fs::create_directories(concept_dir / "training");
+  write_text_atomically(concept_dir / "training" / "photos.json", list.dump(2) + "\n");
 }
 
 }  // namespace texture::report

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "image/image.h"
@@ -18,8 +19,18 @@ namespace texture::report {
 void append_training_losses(const std::filesystem::path& concept_dir, std::int64_t first_step,
                             const std::vector<float>& losses);
 
-// A grid of `images` (each scaled down to tile x tile), at most 8 per row.
+// A grid of `images` (each scaled down to fit a tile x tile cell, its aspect
+// kept), at most 8 per row.
 Image contact_sheet(const std::vector<Image>& images, int tile = 128);
 void save_contact_sheet(const std::filesystem::path& concept_dir, const std::vector<Image>& images);
+
+// `learn --images`: the photos a concept was learnt from, in the contact
+// sheet's order, listed on its page: CONCEPT/training/photos.json, [{"file",
+// "path", "width", "height" (as displayed), "mask", "direction"}].
+struct TrainingPhoto {
+  std::string path, mask_source, direction;
+  int width = 0, height = 0;
+};
+void save_training_photos(const std::filesystem::path& concept_dir, const std::vector<TrainingPhoto>& photos);
 
 }  // namespace texture::report

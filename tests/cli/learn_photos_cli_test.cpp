@@ -5,9 +5,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "cli/paint_cli_fixtures.h"
+#include "image/exif_test_files.h"
 #include "image/image.h"
 #include "image/image_io.h"
 
@@ -192,6 +194,54 @@ TEST(LearnPhotosCli, LearnsAConceptFromPhotosAndPaintsACgalMeshWithIt) {
   manifest = nlohmann::json::parse(test::read_text(labelled / "concept.json"));
   ASSERT_EQ(manifest["tokens"].size(), 7u);
   EXPECT_EQ(manifest["tokens"][0]["token"], "<front>");
+}
+
+// The page's data block (report/page.h), parsed back.
+nlohmann::json page_data(const fs::path& page) {
+  const std::string html = test::read_text(page), open = "id=\"report-data\">";
+  const auto begin = html.find(open);
+  const auto end = html.find("</script>", begin);
+  if (begin == std::string::npos || end == std::string::npos) return {};
+  return nlohmann::json::parse(html.substr(begin + open.size(), end - begin - open.size()));
+}
+
+// Issue 14: `learn --images` leaves CONCEPT/report.html with the photos' contact sheet, the
+// photos listed and the loss curve; a phone JPEG (EXIF Orientation 6, its mask drawn on the
+// photo as displayed) is read upright.
+TEST(LearnPhotosCli, PhotoConceptHasAReportListingThePhotosUpright) {
+  const auto dir = test::temp_dir("learn_photos_report");
+  const fs::path photos = write_photos(dir);
+  Image stored(96, 64, 3, 0.5f);  // landscape as stored, portrait as displayed
+  for (int y = 16; y < 48; ++y)
+    for (int x = 24; x < 72; ++x) stored.at(x, y, 0) = (x / 8) % 2 ? 0.9f : 0.1f;
+  test::write_jpeg_with_orientation(photos / "turned.jpg", stored, 6);
+  Image mask(64, 96, 1, 0.f);
+  for (int y = 24; y < 72; ++y)
+    for (int x = 16; x < 48; ++x) mask.at(x, y) = 1.f;
+  save_png((dir / "masks" / "turned.png").string(), mask);
+  const fs::path concept = dir / "concept";
+  const auto r =
+      test::run_cli("learn --images " + shell_quote(photos.string()) + " -o " + shell_quote(concept.string()) +
+                        " --masks " + shell_quote((dir / "masks").string()) + depth_model_arg() + estimator_arg() +
+                        " --config " + shell_quote(small_photo_config(dir).string()) + " --steps 2 -q",
+                    600);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(fs::is_regular_file(concept / "report.html"));
+  const auto data = page_data(concept / "report.html");
+  const auto& learn = data.at("learn");
+  ASSERT_EQ(learn.at("photos").size(), 5u);
+  std::map<std::string, nlohmann::json> by_file;
+  for (const auto& p : learn["photos"]) by_file[p.at("file").get<std::string>()] = p;
+  for (const char* f : {"cut0.png", "cut1.png", "cut2.png", "plain.png", "turned.jpg"})
+    EXPECT_TRUE(by_file.count(f)) << f << ": " << learn["photos"].dump();
+  EXPECT_EQ(by_file["turned.jpg"]["width"], 64);  // as displayed
+  EXPECT_EQ(by_file["turned.jpg"]["height"], 96);
+  EXPECT_EQ(by_file["cut1.png"]["width"], 80);
+  EXPECT_EQ(by_file["cut0.png"]["mask"], "alpha");
+  EXPECT_EQ(learn.at("images").size(), 1u);  // the contact sheet
+  EXPECT_EQ(learn.at("losses").at("step"), nlohmann::json({0, 1}));
+  const Image sheet = load_image_rgb((concept / "training" / "contact_sheet.png").string());
+  EXPECT_EQ(sheet.width, 5 * 128);  // one tile per photo
 }
 
 TEST(LearnPhotosCli, DatasetIsDeterministicAndFollowsTheMasks) {

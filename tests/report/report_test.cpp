@@ -221,5 +221,25 @@ TEST(TrainingRecord, LossesMergeAcrossResumesAndTheConceptPageHasTheChart) {
   EXPECT_NE(html.find("\"loss\":[1.0,0.9"), std::string::npos);
 }
 
+// `learn --images`: the page lists the photos of training/photos.json; the sheet
+// keeps a photo's aspect (fitted on white, not stretched).
+TEST(TrainingRecord, PhotoConceptPageListsThePhotosAndTheSheetKeepsTheirAspect) {
+  const fs::path concept_dir = test::temp_dir("report_photo_concept");
+  save_training_photos(concept_dir,
+                       {{"/photos/a.jpg", "alpha", "front", 30, 40}, {"/photos/b.png", "saliency", "", 64, 64}});
+  const Image sheet = contact_sheet({Image(64, 32, 3, 0.f)}, 128);
+  EXPECT_FLOAT_EQ(sheet.at(64, 8, 0), 1.f);   // white above the landscape photo
+  EXPECT_FLOAT_EQ(sheet.at(64, 64, 0), 0.f);  // the photo in the middle
+  save_png((concept_dir / "training" / "contact_sheet.png").string(), sheet);
+  write_concept_report(concept_dir);
+  const auto data = page_data(read(concept_dir / "report.html"));
+  const auto& photos = data.at("learn").at("photos");
+  ASSERT_EQ(photos.size(), 2u);
+  EXPECT_EQ(photos[0]["file"], "a.jpg");
+  EXPECT_EQ(photos[0]["height"], 40);
+  EXPECT_EQ(photos[0]["direction"], "front");
+  EXPECT_EQ(photos[1]["mask"], "saliency");
+}
+
 }  // namespace
 }  // namespace texture::report

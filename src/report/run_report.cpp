@@ -131,6 +131,20 @@ void append_extra_views(const std::optional<json>& coverage, std::vector<PathVie
   }
 }
 
+// The models of run.json (pipeline/run_manifest.h: depth_model, inpaint_model,
+// concept), with their weight hashes; null when it names none.
+json models_of(const std::optional<json>& run) {
+  if (const json* m = first_key(run, {"models", "model"})) return *m;
+  json models = json::object();
+  for (const auto& [key, name] : {std::pair{"depth_model", "depth"}, std::pair{"inpaint_model", "inpaint"}})
+    if (const json* m = first_key(run, {key});
+        m && !(m->is_object() && m->value("spec", "").empty() && m->value("folder", "").empty()))
+      models[name] = *m;
+  if (const json* c = first_key(run, {"concept"}); c && c->is_string() && !c->get<std::string>().empty())
+    models["concept"] = *c;
+  return models.empty() ? json() : models;
+}
+
 // RUN/coverage.json's totals in words ("" when it has none).
 std::string coverage_text(const std::optional<json>& coverage) {
   const json* unseen = first_key(coverage, {"unseen_fraction"});
@@ -262,7 +276,7 @@ std::size_t write_run_report(const fs::path& run_dir, const Mesh* mesh_in, const
   };
   fact("prompt", config.guide.prompt);
   fact("seed", config.guide.seed);
-  if (const json* m = first_key(run_json, {"models", "model", "depth_model"})) fact("models", *m);
+  if (const json m = models_of(run_json); !m.is_null()) fact("models", m);
   if (const json* s = first_key(summary, {"seconds"})) fact("time (s)", *s);
   if (const json* s = first_key(summary, {"seconds_by_stage"})) fact("time split (s)", *s);
   if (const json* s = first_key(summary, {"diffusion_parts"})) fact("diffusion split (s)", *s);

@@ -149,7 +149,9 @@ TEST(RunReport, ExtraViewsOfCoverageJsonAreListedAfterTheSchedule) {
 TEST(RunReport, FactsComeInReadingOrder) {
   const fs::path run = test::temp_dir("report_fact_order");
   std::ofstream(run / "config.json") << R"({"guide": {"prompt": "a red teapot", "seed": 7}})";
-  std::ofstream(run / "run.json") << R"({"models": {"diffusion": "m"}, "command_line": ["texture", "paint", "x.obj"]})";
+  std::ofstream(run / "run.json")
+      << R"({"depth_model": {"spec": "sd2-depth", "weights_hash": "fnv1a64:1"}, "inpaint_model": {"spec": "", "folder": ""},)"
+      << R"( "concept": "", "command_line": ["texture", "paint", "x.obj"]})";
   std::ofstream(run / "summary.json") << R"({"seconds": 12.5, "peak_rss_bytes": 2e9})";
   std::ofstream(run / "coverage.json") << R"({"unseen_fraction": 0.0125, "grazing_fraction": 0.03, "extra_views": 0})";
   write_run_report(run);
@@ -160,6 +162,8 @@ TEST(RunReport, FactsComeInReadingOrder) {
                                           "coverage", "command line"};
   ASSERT_GE(names.size(), first.size());
   EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + first.size()), first);
+  EXPECT_EQ(data["highlights"][2][1],
+            nlohmann::json::parse(R"({"depth": {"spec": "sd2-depth", "weights_hash": "fnv1a64:1"}})"));
   EXPECT_EQ(data["highlights"][5][1], "unseen 1.25%, grazing 3.00%, 0 extra view(s)");
   EXPECT_EQ(data["highlights"][6][1], "texture paint x.obj");
 }

@@ -1,6 +1,7 @@
 #include "report/run_report.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <nlohmann/json.hpp>
@@ -91,6 +92,10 @@ std::string command_text(const std::optional<json>& run) {
   }
   return c->dump();
 }
+
+// A float as the page shows it: 172.9, not its double expansion
+// 172.89999389648438.
+double shown_number(float v) { return std::round(static_cast<double>(v) * 1e4) / 1e4; }
 
 // One view of the camera path: from config.json's schedule, or an extra view of
 // coverage.json.
@@ -218,7 +223,10 @@ std::size_t write_run_report(const fs::path& run_dir, const Mesh* mesh_in, const
     const ViewSpec& v = path[i].spec;
     const int index = static_cast<int>(i) + 1;
     const fs::path dir = run_dir / "views" / view_folder_name(index);
-    json view = {{"index", index}, {"azimuth", v.azimuth_deg}, {"polar", v.polar_deg}, {"radius", v.radius}};
+    json view = {{"index", index},
+                 {"azimuth", shown_number(v.azimuth_deg)},
+                 {"polar", shown_number(v.polar_deg)},
+                 {"radius", shown_number(v.radius)}};
     if (!path[i].direction.empty()) view["direction"] = path[i].direction;
     if (path[i].extra) view["extra"] = true;
     json images = json::object();

@@ -60,7 +60,8 @@ TEST(RunReportOfAutoViews, ListsTheExtraViewsWithTheirImages) {
     EXPECT_EQ(views[i].value("extra", false), is_extra) << i;
     EXPECT_TRUE(views[i].at("painted").get<bool>()) << i;
     EXPECT_TRUE(views[i].at("images").contains("output")) << i;
-    EXPECT_EQ(views[i].at("polar").get<float>(), coverage["views"][i]["polar_deg"].get<float>()) << i;
+    EXPECT_NEAR(views[i].at("polar").get<double>(), coverage["views"][i]["polar_deg"].get<double>(), 1e-3) << i;
+    EXPECT_NEAR(views[i].at("azimuth").get<double>(), coverage["views"][i]["azimuth_deg"].get<double>(), 1e-3) << i;
   }
   EXPECT_EQ(views[c.camera.views.size()].at("direction"), "bottom");
 }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "image/exif_test_files.h"
 #include "image/image.h"
 #include "image/image_io.h"
 #include "io/safetensors.h"
@@ -74,6 +75,23 @@ TEST(PhotoNetworksCli, TinyModelsDepthAndSegmentAPhoto) {
   EXPECT_EQ(mask.width, 80);
   EXPECT_EQ(mask.height, 60);
   EXPECT_EQ(mask.channels, 1);
+
+  // A phone JPEG (stored 80x60, EXIF Orientation 8): the mask and the depth are of the photo
+  // as displayed, 60x80.
+  const auto phone = dir / "phone.jpg";
+  test::write_jpeg_with_orientation(phone, load_image(photo.string()), 8);
+  r = test::run_cli("segment " + shell_quote(phone.string()) + " -o " + shell_quote((dir / "phone_mask.png").string()) +
+                    " --saliency-model " + shell_quote(u2.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Image phone_mask = load_image((dir / "phone_mask.png").string());
+  EXPECT_EQ(phone_mask.width, 60);
+  EXPECT_EQ(phone_mask.height, 80);
+  r = test::run_cli("depth " + shell_quote(phone.string()) + " -o " + shell_quote((dir / "phone_depth.png").string()) +
+                    " --depth-estimator " + shell_quote((dir / "dpt").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Image phone_depth = load_image((dir / "phone_depth.png").string());
+  EXPECT_EQ(phone_depth.width, 60);
+  EXPECT_EQ(phone_depth.height, 80);
 }
 
 TEST(PhotoNetworksCli, WrongModelsAreOneLineErrors) {

@@ -37,12 +37,17 @@ find_package(ZLIB REQUIRED)
 find_package(yaml-cpp REQUIRED)  # YAML configs (--config FILE.yaml)
 find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
 find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsShiftSolver.h REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(LIBEXIF REQUIRED IMPORTED_TARGET libexif)  # photos' EXIF orientation (Debian libexif-dev)
+# Photos' EXIF orientation (Debian libexif-dev). find_path / find_library rather than
+# pkg-config: the GPU machine's build (scripts/device/run.sh) finds it in an unpacked sysroot.
+find_path(LIBEXIF_INCLUDE_DIR libexif/exif-data.h REQUIRED)
+find_library(LIBEXIF_LIBRARY exif REQUIRED)
 add_library(texture_stb INTERFACE)  # header-only: stb_image / stb_image_write / stb_image_resize
 target_include_directories(texture_stb INTERFACE ${STB_INCLUDE_DIR})
 add_library(texture_spectra INTERFACE)  # header-only eigen solvers
 target_include_directories(texture_spectra INTERFACE ${SPECTRA_INCLUDE_DIR})
+add_library(texture_exif INTERFACE)
+target_include_directories(texture_exif INTERFACE ${LIBEXIF_INCLUDE_DIR})
+target_link_libraries(texture_exif INTERFACE ${LIBEXIF_LIBRARY})
 
 # Torch's exported flags (ABI define etc.) apply to the targets linking torch only.
 add_library(texture_warnings INTERFACE)
@@ -108,7 +113,7 @@ endfunction()
 
 texture_module(core DEPS nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
 target_compile_definitions(texture_core PUBLIC TEXTURE_VERSION="${PROJECT_VERSION}")
-texture_module(image DEPS texture_core texture_stb PkgConfig::LIBEXIF)
+texture_module(image DEPS texture_core texture_stb texture_exif)
 texture_module(geometry DEPS texture_image Eigen3::Eigen texture_spectra)
 texture_module(io DEPS texture_geometry texture_image texture_stb assimp::assimp ZLIB::ZLIB)
 # Debian's assimp decodes Draco-compressed glTF with libdraco; the pre-check decodes it with the

@@ -18,6 +18,7 @@ debs=(
   libyaml-cpp-dev libyaml-cpp0.7
   libicu-dev libicu72
   libeigen3-dev libspectra-dev libstb-dev libstb0
+  libexif-dev libexif12
   nlohmann-json3-dev libcli11-dev zlib1g-dev
 )
 (cd "$dest/debs" && apt-get download "${debs[@]}" >/dev/null 2>&1) || {

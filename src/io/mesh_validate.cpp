@@ -20,6 +20,7 @@
 #include "core/error.h"
 #include "core/file_util.h"
 #include "io/gltf1_layout.h"
+#include "io/text_tokens.h"
 
 namespace fs = std::filesystem;
 
@@ -30,30 +31,11 @@ using Bytes = std::vector<std::uint8_t>;
 
 // ---------------------------------------------------------------- text helpers
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+using text_tokens::is_space;
 
-// Lines of a text file, with 1-based numbers for messages.
-class LineReader {
- public:
-  explicit LineReader(const Bytes& bytes, size_t start = 0)
-      : text_(reinterpret_cast<const char*>(bytes.data()), bytes.size()), pos_(start) {}
-  bool next(std::string_view& line) {
-    if (pos_ >= text_.size()) return false;
-    const size_t end = text_.find('\n', pos_);
-    const size_t stop = end == std::string_view::npos ? text_.size() : end;
-    line = text_.substr(pos_, stop - pos_);
-    pos_ = stop + 1;
-    ++number_;
-    return true;
-  }
-  size_t number() const { return number_; }
-  size_t remaining() const { return pos_ >= text_.size() ? 0 : text_.size() - pos_; }
-
- private:
-  std::string_view text_;
-  size_t pos_ = 0;
-  size_t number_ = 0;
-};
+std::string_view as_text(const Bytes& bytes) {
+  return {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
+}
 
 std::vector<std::string_view> split(std::string_view line) {
   std::vector<std::string_view> tokens;
@@ -117,7 +99,7 @@ struct ObjIndexKind {
 void prevalidate_obj(const std::string& path, const Bytes& bytes) {
   ObjIndexKind kinds[3] = {{"vertex"}, {"texture coordinate"}, {"normal"}};
   size_t faces = 0;
-  LineReader reader(bytes);
+  text_tokens::Lines reader(as_text(bytes));
   std::string_view line;
   while (reader.next(line)) {
     const auto tokens = split(line);
@@ -177,7 +159,7 @@ void prevalidate_obj(const std::string& path, const Bytes& bytes) {
 // ---------------------------------------------------------------- OFF
 
 void prevalidate_off(const std::string& path, const Bytes& bytes) {
-  LineReader reader(bytes);
+  text_tokens::Lines reader(as_text(bytes));
   std::string_view line;
   // Content lines: comments ('#' to the end of the line) and blank lines removed.
   auto next_tokens = [&](std::vector<std::string_view>& tokens) {
@@ -333,7 +315,7 @@ class PlyValues {
 }  // namespace
 
 void prevalidate_ply(const std::string& path, const Bytes& bytes, MeshNotes* notes) {
-  LineReader reader(bytes);
+  text_tokens::Lines reader(as_text(bytes));
   std::string_view line;
   if (!reader.next(line) || split(line).empty() || split(line)[0] != "ply") fail_file(path, "not a PLY file (no 'ply' magic)");
   PlyFormat format = PlyFormat::Ascii;
@@ -479,7 +461,7 @@ void prevalidate_stl(const std::string& path, const Bytes& bytes) {
     }
     return;
   }
-  LineReader reader(bytes);
+  text_tokens::Lines reader(as_text(bytes));
   std::string_view line;
   size_t vertices = 0;
   while (reader.next(line)) {

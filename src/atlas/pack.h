@@ -1,9 +1,11 @@
 // Atlas packing: every chart keeps one common texel density (so stretch does not vary from
 // chart to chart), is turned to its minimum-area bounding box, rasterised conservatively at
-// texel resolution, dilated by the gutter, and dropped into the atlas with the "Tetris"
-// horizon packer of Levy et al. 2002 (each chart, in all four 90-degree turns, goes where it
-// wastes the least area under the current horizon). The common density is the largest for
-// which everything fits, found by bisection.
+// texel resolution from its border (the cost follows the atlas resolution, not the chart's
+// triangle count), dilated by the gutter, and placed bottom-left first fit in one of four
+// quarter turns into an occupancy grid that keeps, per texel, the free run to its right and the
+// largest free square above-right of it (so most positions are ruled out without looking at
+// the footprint, and the search grows with the chart count, not with its square). The common
+// density is the largest for which everything fits, found by bisection.
 #pragma once
 
 #include <vector>
@@ -23,7 +25,9 @@ struct PackResult {
 };
 
 // Replaces every chart's points with atlas UVs in [0,1]^2. Charts never share a texel, and
-// their conservative texel footprints are at least `gutter` texels apart. Throws Error when
+// their conservative texel footprints are at least `gutter` texels apart. A chart whose
+// triangles all turn the same way is taken to be flat without self-overlap (unwrap's charts
+// are) and is rasterised from its border; other charts triangle by triangle. Throws Error when
 // the charts cannot fit even with no gutter (more charts than texels).
 PackResult pack_charts(std::vector<PackChart>& charts, int resolution, int gutter);
 

@@ -1,12 +1,10 @@
-// Atlas packing alone (issue 19): takes a mesh that already has a UV atlas (for
-// instance the
-// `_uv.obj` / `_uv.glb` that `texture unwrap` or dense_bench --keep wrote),
-// splits it into its UV charts (faces joined through shared UV vertices), packs
-// those charts again with atlas::pack_charts and prints the packing's wall and
-// CPU time, the chart count and the resulting utilisation and overlap
-// (atlas_stats.h, uvcheck.py's definitions). The charts keep their shapes and
-// relative sizes, so this times the packer on real dense-mesh charts without
-// the segmentation and LSCM work in front of it.
+// Atlas packing alone (issue 19): takes a mesh that already has a UV atlas (for instance the
+// `_uv.obj` / `_uv.glb` that `texture unwrap` or dense_bench --keep wrote), splits it into its UV
+// charts (faces joined through shared UV vertices), packs those charts again with
+// atlas::pack_charts and prints the packing's wall and CPU time, the chart count and the resulting
+// utilisation and overlap (atlas_stats.h, uvcheck.py's definitions). The charts keep their shapes
+// and relative sizes, so this times the packer on real dense-mesh charts without the segmentation
+// and LSCM work in front of it.
 //   ./build/bench/pack_bench MESH [--resolution 1024] [--gutter 4] [--repeat 1]
 // Not a Google Benchmark: one packing of a 4.8M-face atlas takes seconds.
 #include <sys/resource.h>
@@ -34,18 +32,18 @@ double cpu_seconds() {
   return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-int find_root(std::vector<int> &parent, int i) {
+int find_root(std::vector<int>& parent, int i) {
   while (parent[i] != i) i = parent[i] = parent[parent[i]];
   return i;
 }
 
-// The mesh's UV charts as packer input, in texel units of the atlas they came
-// from (every chart of one atlas shares one density, so their relative sizes
-// are kept). chart_of_uv maps each UV index to (chart, local vertex).
-std::vector<atlas::PackChart> uv_charts(const Mesh &mesh, int resolution, std::vector<std::pair<int, int>> *slot) {
+// The mesh's UV charts as packer input, in texel units of the atlas they came from (every chart of
+// one atlas shares one density, so their relative sizes are kept). *slot maps each UV index to
+// (chart, local vertex).
+std::vector<atlas::PackChart> uv_charts(const Mesh& mesh, int resolution, std::vector<std::pair<int, int>>* slot) {
   std::vector<int> parent(mesh.uvs.size());
   std::iota(parent.begin(), parent.end(), 0);
-  for (const auto &t : mesh.uv_faces) {
+  for (const auto& t : mesh.uv_faces) {
     if (t[0] < 0) continue;
     for (int k = 1; k < 3; ++k) {
       const int a = find_root(parent, t[0]), b = find_root(parent, t[k]);
@@ -55,7 +53,7 @@ std::vector<atlas::PackChart> uv_charts(const Mesh &mesh, int resolution, std::v
   std::vector<int> chart_of_root(mesh.uvs.size(), -1);
   std::vector<atlas::PackChart> charts;
   slot->assign(mesh.uvs.size(), {-1, -1});
-  for (const auto &t : mesh.uv_faces) {
+  for (const auto& t : mesh.uv_faces) {
     if (t[0] < 0 || t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;  // degenerate: no texel
     const int root = find_root(parent, t[0]);
     if (chart_of_root[root] < 0) {
@@ -65,7 +63,7 @@ std::vector<atlas::PackChart> uv_charts(const Mesh &mesh, int resolution, std::v
     const int c = chart_of_root[root];
     Eigen::Vector3i tri;
     for (int k = 0; k < 3; ++k) {
-      auto &s = (*slot)[t[k]];
+      auto& s = (*slot)[t[k]];
       if (s.first < 0) {
         s = {c, static_cast<int>(charts[c].points.size())};
         charts[c].points.push_back(mesh.uvs[t[k]].cast<double>() * resolution);
@@ -77,7 +75,7 @@ std::vector<atlas::PackChart> uv_charts(const Mesh &mesh, int resolution, std::v
   return charts;
 }
 
-int run(int argc, char **argv) {
+int run(int argc, char** argv) {
   std::string path;
   int resolution = 1024, gutter = 4, repeat = 1;
   for (int i = 1; i < argc; ++i) {
@@ -108,16 +106,16 @@ int run(int argc, char **argv) {
   std::vector<std::pair<int, int>> slot;
   const std::vector<atlas::PackChart> input = uv_charts(mesh, resolution, &slot);
   size_t triangles = 0;
-  for (const auto &c : input) triangles += c.triangles.size();
+  for (const auto& c : input) triangles += c.triangles.size();
   std::printf("%zu charts, %zu triangles\n", input.size(), triangles);
-  // Chart sizes in texels of the input atlas: the gutter around each chart
-  // costs most where there are many small ones.
+  // Chart sizes in texels of the input atlas: the gutter around each chart costs most where there
+  // are many small ones.
   const double bounds[] = {16, 64, 256, 1024, 1e300};
   int count[5] = {0};
   double area[5] = {0};
-  for (const auto &c : input) {
+  for (const auto& c : input) {
     double a = 0;
-    for (const auto &t : c.triangles) {
+    for (const auto& t : c.triangles) {
       const Eigen::Vector2d e1 = c.points[t[1]] - c.points[t[0]], e2 = c.points[t[2]] - c.points[t[0]];
       a += 0.5 * std::abs(e1.x() * e2.y() - e1.y() * e2.x());
     }
@@ -150,10 +148,10 @@ int run(int argc, char **argv) {
 }  // namespace
 }  // namespace texture
 
-int main(int argc, char **argv) {
+int main(int argc, char** argv) {
   try {
     return texture::run(argc, argv);
-  } catch (const std::exception &e) {
+  } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
   }

@@ -451,8 +451,7 @@ class Occupancy {
   std::vector<int> block_max_;
   std::vector<int> row_max_;
   std::vector<int> lowest_;
-  std::vector<std::uint8_t> square_;  // side of the largest free square with its
-                                      // lower left corner here
+  std::vector<std::uint8_t> square_;  // side of the largest free square with its lower left corner here
   std::vector<int> square_block_max_, square_row_max_, lowest_square_;
 };
 
@@ -469,8 +468,8 @@ bool first_fit(Occupancy& occ, const Footprint& f, int max_y, int* best_x, int* 
   // row is tried first again.
   auto fit_in_row = [&](int y) {
     if (occ.row_square_max(y + f.core_y) < f.core) return -1;
-    for (int j : rows)  // widest first: a row without room for its span rules y
-                        // out at once
+    // Widest first: a row without room for its span rules y out at once.
+    for (int j : rows)
       if (occ.row_max(y + j) < span(j)) return -1;
     int x = 0, first = 0;
     for (;;) {

@@ -1,16 +1,13 @@
 // `texture info MESH`: what a mesh file holds (counts, bounding box, topology, attributes).
 #include <CLI/CLI.hpp>
+
 #include <cstdio>
-#include <filesystem>
+
 #include <nlohmann/json.hpp>
-#include <string>
-#include <vector>
 
 #include "cli/mesh_flags.h"
 #include "cli/registry.h"
-#include "core/error.h"
 #include "geometry/topology.h"
-#include "image/image_header.h"
 #include "io/mesh_io.h"
 
 namespace texture::cli {
@@ -23,40 +20,15 @@ struct InfoArgs {
   bool allow_external_files = false;
 };
 
-struct TextureCheck {
-  size_t readable = 0;
-  std::vector<std::string> problems;  // "material 'm': texture ...: why", one per unreadable texture
-};
-
-TextureCheck check_textures(const Mesh& mesh) {
-  TextureCheck check;
-  for (const Material& m : mesh.materials) {
-    if (m.diffuse_texture_path.empty()) continue;
-    // File textures are resolved to absolute paths; anything else names one embedded in the file.
-    if (!std::filesystem::path(m.diffuse_texture_path).is_absolute()) {
-      ++check.readable;
-      continue;
-    }
-    try {
-      (void)read_image_header(m.diffuse_texture_path);
-      ++check.readable;
-    } catch (const Error& e) {
-      check.problems.push_back("material '" + m.name + "': " + e.what());
-    }
-  }
-  return check;
-}
-
 void print_info(const InfoArgs& args) {
   MeshLoadOptions options;
   options.up = args.up;
   options.allow_external_files = args.allow_external_files;
-  // Textures are checked by their headers only: info says "textured", it needs no pixels.
-  options.load_textures = false;
+  // A texture is checked by its header, with load_mesh's errors: info needs no pixels.
+  options.texture_headers_only = true;
   const Mesh mesh = load_mesh(args.mesh, options);
   MeshStats s = compute_mesh_stats(mesh);
-  const TextureCheck textures = check_textures(mesh);
-  s.has_texture = textures.readable > 0;
+  for (const Material& m : mesh.materials) s.has_texture = s.has_texture || !m.diffuse_texture_path.empty();
   if (args.json) {
     nlohmann::json j;
     j["file"] = args.mesh;
@@ -76,7 +48,6 @@ void print_info(const InfoArgs& args) {
     j["has_normals"] = s.has_normals;
     j["materials"] = s.materials;
     j["has_texture"] = s.has_texture;
-    j["texture_problems"] = textures.problems;
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
@@ -95,7 +66,6 @@ void print_info(const InfoArgs& args) {
               s.has_uvs ? ("yes (" + std::to_string(mesh.uvs.size()) + ")").c_str() : "no");
   std::printf("normals:               %s\n", s.has_normals ? "yes" : "no");
   std::printf("materials:             %zu%s\n", s.materials, s.has_texture ? " (textured)" : "");
-  for (const std::string& problem : textures.problems) std::printf("texture problem:       %s\n", problem.c_str());
 }
 
 void setup_info(CLI::App& app) {

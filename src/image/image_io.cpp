@@ -27,14 +27,13 @@
 namespace texture {
 namespace {
 
-// Decodes with the channel count as stored (desired == 0) or forced (1-4).
-Image decode(const unsigned char* bytes, size_t size, const std::string& name, int desired) {
+// The header's size and channels, refused with the decoder's messages when stb cannot read it or
+// the dimensions are absurd (before stb allocates for them).
+ImageHeader checked_header(const unsigned char* bytes, size_t size, const std::string& name) {
   if (size == 0) fail_file(name, "empty image file");
-  if (size > static_cast<size_t>(std::numeric_limits<int>::max()))
-    fail_file(name, "image file is too large");
+  if (size > static_cast<size_t>(std::numeric_limits<int>::max())) fail_file(name, "image file is too large");
   int w = 0, h = 0, c = 0;
   const int len = static_cast<int>(size);
-  // Header first: absurd dimensions must be refused before stb allocates for them.
   if (!stbi_info_from_memory(bytes, len, &w, &h, &c)) {
     // stb refuses headers whose pixel count overflows its int arithmetic without saying so;
     // for PNG the IHDR dimensions are easy to read and make the message precise.
@@ -46,15 +45,23 @@ Image decode(const unsigned char* bytes, size_t size, const std::string& name, i
       };
       const std::uint32_t pw = be32(16), ph = be32(20);
       if (pw > static_cast<std::uint32_t>(kMaxImageDimension) || ph > static_cast<std::uint32_t>(kMaxImageDimension))
-        fail_file(name, "image dimensions " + std::to_string(pw) + "x" + std::to_string(ph) +
-                            " exceed the limit of " + std::to_string(kMaxImageDimension));
+        fail_file(name, "image dimensions " + std::to_string(pw) + "x" + std::to_string(ph) + " exceed the limit of " +
+                            std::to_string(kMaxImageDimension));
     }
     fail_file(name, std::string("not a readable image (") + stbi_failure_reason() + ")");
   }
   if (w <= 0 || h <= 0) fail_file(name, "image has zero size");
   if (w > kMaxImageDimension || h > kMaxImageDimension)
-    fail_file(name, "image dimensions " + std::to_string(w) + "x" + std::to_string(h) +
-                        " exceed the limit of " + std::to_string(kMaxImageDimension));
+    fail_file(name, "image dimensions " + std::to_string(w) + "x" + std::to_string(h) + " exceed the limit of " +
+                        std::to_string(kMaxImageDimension));
+  return {w, h, c};
+}
+
+// Decodes with the channel count as stored (desired == 0) or forced (1-4).
+Image decode(const unsigned char* bytes, size_t size, const std::string& name, int desired) {
+  const ImageHeader header = checked_header(bytes, size, name);
+  int w = header.width, h = header.height, c = header.channels;
+  const int len = static_cast<int>(size);
   unsigned char* pixels = stbi_load_from_memory(bytes, len, &w, &h, &c, desired);
   if (!pixels) fail_file(name, std::string("cannot decode image (") + stbi_failure_reason() + ")");
   const int channels = desired ? desired : c;
@@ -82,6 +89,11 @@ void append_bytes(void* context, void* data, int size) {
 Image load_image(const std::string& path) { return load(path, 0); }
 Image load_image_rgb(const std::string& path) { return load(path, 3); }
 
+ImageHeader read_image_header(const std::string& path) {
+  const auto bytes = read_file_bytes(path, 1ull << 30);
+  return checked_header(bytes.data(), bytes.size(), path);
+}
+
 Image decode_image(const unsigned char* bytes, size_t size, const std::string& name) {
   return decode(bytes, size, name, 0);
 }
@@ -89,8 +101,8 @@ Image decode_image(const unsigned char* bytes, size_t size, const std::string& n
 std::vector<unsigned char> encode_png(const Image& image) {
   if (image.width <= 0 || image.height <= 0 || image.channels < 1 || image.channels > 4 ||
       image.data.size() != static_cast<size_t>(image.width) * image.height * image.channels)
-    fail("cannot encode a PNG from an image of " + std::to_string(image.width) + "x" +
-         std::to_string(image.height) + "x" + std::to_string(image.channels));
+    fail("cannot encode a PNG from an image of " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+         "x" + std::to_string(image.channels));
   std::vector<unsigned char> pixels(image.data.size());
   for (size_t i = 0; i < pixels.size(); ++i) {
     const float v = image.data[i];
@@ -99,8 +111,8 @@ std::vector<unsigned char> encode_png(const Image& image) {
     pixels[i] = static_cast<unsigned char>(clamped * 255.f + 0.5f);
   }
   std::vector<unsigned char> out;
-  if (!stbi_write_png_to_func(append_bytes, &out, image.width, image.height, image.channels,
-                              pixels.data(), image.width * image.channels))
+  if (!stbi_write_png_to_func(append_bytes, &out, image.width, image.height, image.channels, pixels.data(),
+                              image.width * image.channels))
     fail("PNG encoding failed");
   return out;
 }

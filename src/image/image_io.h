@@ -17,6 +17,12 @@ constexpr int kMaxImageDimension = 16384;
 Image load_image(const std::string& path);
 // The same, forced to 3 channels (grey is replicated, alpha dropped).
 Image load_image_rgb(const std::string& path);
+struct ImageHeader {
+  int width = 0, height = 0, channels = 0;
+};
+// The size from the header only, with load_image's checks and messages (empty, unreadable,
+// zero or absurd dimensions): for `texture info`, which says "textured" without decoding.
+ImageHeader read_image_header(const std::string& path);
 // Decodes an image held in memory (e.g. embedded in a GLB); `name` is used in error messages.
 Image decode_image(const unsigned char* bytes, size_t size, const std::string& name);
 

@@ -1,13 +1,7 @@
 #include "io/mesh_io.h"
 
-#include <assimp/material.h>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
-
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
-#include <assimp/Importer.hpp>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -16,6 +10,12 @@
 #include <iterator>
 #include <optional>
 #include <unordered_map>
+
+#include <Eigen/Geometry>
+#include <assimp/Importer.hpp>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
 
 #include "core/error.h"
 #include "core/file_util.h"
@@ -102,15 +102,19 @@ Image to_rgb(const Image& in) {
 }
 
 // `reference` is a texture file named by the mesh file at `path`.
-Material with_texture_file(Material out, const std::string& reference, const std::string& path, bool load_textures) {
+Material with_texture_file(Material out, const std::string& reference, const std::string& path,
+                           const MeshLoadOptions& options) {
   const fs::path file = resolve_texture_path(path, reference);
   out.diffuse_texture_path = fs::absolute(file).lexically_normal().string();
-  if (load_textures) {
+  if (options.load_textures) {
     std::error_code ec;
     if (!fs::exists(file, ec))
       fail_file(path, "material '" + out.name + "' references a missing texture " + file.string());
     try {
-      out.diffuse_texture = load_image_rgb(file.string());
+      if (options.texture_headers_only)
+        (void)read_image_header(file.string());
+      else
+        out.diffuse_texture = load_image_rgb(file.string());
     } catch (const Error& e) {  // name the mesh too: that is the file the user passed
       fail_file(path, "material '" + out.name + "' texture: " + e.what());
     }
@@ -118,7 +122,8 @@ Material with_texture_file(Material out, const std::string& reference, const std
   return out;
 }
 
-Material convert_material(const aiScene& scene, const aiMaterial& m, const std::string& path, bool load_textures) {
+Material convert_material(const aiScene& scene, const aiMaterial& m, const std::string& path,
+                          const MeshLoadOptions& options) {
   Material out;
   aiString name;
   if (m.Get(AI_MATKEY_NAME, name) == AI_SUCCESS) out.name = name.C_Str();
@@ -133,10 +138,11 @@ Material convert_material(const aiScene& scene, const aiMaterial& m, const std::
   const std::string what = path + " (material '" + out.name + "' texture '" + reference + "')";
   if (const aiTexture* embedded = scene.GetEmbeddedTexture(reference.c_str())) {
     out.diffuse_texture_path = reference;
-    if (load_textures) out.diffuse_texture = to_rgb(image_from_embedded(*embedded, what));
+    if (options.load_textures && !options.texture_headers_only)
+      out.diffuse_texture = to_rgb(image_from_embedded(*embedded, what));
     return out;
   }
-  return with_texture_file(std::move(out), reference, path, load_textures);
+  return with_texture_file(std::move(out), reference, path, options);
 }
 
 // Flattens the scene graph: every mesh instance under a node, with its accumulated transform,
@@ -308,9 +314,8 @@ Mesh load_with_assimp(const std::string& path, const std::string& ext, const std
     }
   }
   for (unsigned i = 0; i < scene->mNumMaterials; ++i)
-    mesh.materials.push_back(scene->mMaterials[i]
-                                 ? convert_material(*scene, *scene->mMaterials[i], path, options.load_textures)
-                                 : Material{});
+    mesh.materials.push_back(scene->mMaterials[i] ? convert_material(*scene, *scene->mMaterials[i], path, options)
+                                                  : Material{});
   return mesh;
 }
 
@@ -349,9 +354,8 @@ Mesh load_mesh_using(const std::string& path, const MeshLoadOptions& options, bo
       Material material;
       material.name = m.name;
       material.diffuse = m.diffuse;
-      mesh.materials.push_back(m.texture.empty()
-                                   ? material
-                                   : with_texture_file(std::move(material), m.texture, path, options.load_textures));
+      mesh.materials.push_back(m.texture.empty() ? material
+                                                 : with_texture_file(std::move(material), m.texture, path, options));
     }
   } else if (off) {
     mesh = std::move(*off);

@@ -1,5 +1,5 @@
-// `texture info` says whether a mesh is textured from the texture's header alone, and a texture
-// it cannot read is a line of the report, not a failed command.
+// `texture info` says whether a mesh is textured from the texture's header alone (no decode);
+// what the header already shows to be wrong stays an error, as for every command.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -21,7 +21,7 @@ void write_textured_obj(const fs::path& dir, const std::string& texture_name) {
                    "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl skin\nf 1/1 2/2 3/3\n");
 }
 
-TEST(InfoCli, TexturedFromTheHeaderAndUnreadableTexturesAreReported) {
+TEST(InfoCli, TexturedFromTheHeaderWithoutDecoding) {
   const fs::path dir = test::temp_dir("info_cli_texture");
   Image skin(8, 4, 3);
   save_png((dir / "skin.png").string(), skin);
@@ -29,24 +29,25 @@ TEST(InfoCli, TexturedFromTheHeaderAndUnreadableTexturesAreReported) {
   auto r = test::run_cli("info " + shell_quote((dir / "m.obj").string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("(textured)"), std::string::npos) << r.out;
-  EXPECT_EQ(r.out.find("texture problem"), std::string::npos) << r.out;
 
-  // Missing and undecodable textures: info still describes the mesh, and names the problem.
-  for (const std::string& name : {std::string("missing.png"), std::string("broken.png")}) {
-    SCOPED_TRACE(name);
-    test::write_text(dir / "broken.png", "not a png at all");
-    write_textured_obj(dir, name);
-    r = test::run_cli("info " + shell_quote((dir / "m.obj").string()));
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_NE(r.out.find("faces:                 1"), std::string::npos) << r.out;
-    EXPECT_EQ(r.out.find("(textured)"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("texture problem:       material 'skin': "), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find(name), std::string::npos) << r.out;
-    r = test::run_cli("info --json " + shell_quote((dir / "m.obj").string()));
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_NE(r.out.find("\"has_texture\": false"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("\"texture_problems\": ["), std::string::npos) << r.out;
-  }
+  // The PNG cut after its header: info reads the header only, so it still says textured, while
+  // a command that decodes the texture (render --what color) refuses the file.
+  const std::string png = test::read_text(dir / "skin.png");
+  test::write_text(dir / "cut.png", png.substr(0, 33));
+  write_textured_obj(dir, "cut.png");
+  r = test::run_cli("info " + shell_quote((dir / "m.obj").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("(textured)"), std::string::npos) << r.out;
+  r = test::run_cli("render " + shell_quote((dir / "m.obj").string()) + " --what color -o " +
+                    shell_quote((dir / "c.png").string()));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("cut.png"), std::string::npos) << r.err;
+
+  // A missing texture is still an error of info (the load path's message).
+  write_textured_obj(dir, "missing.png");
+  r = test::run_cli("info " + shell_quote((dir / "m.obj").string()));
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.err.find("missing texture"), std::string::npos) << r.err;
 }
 
 }  // namespace

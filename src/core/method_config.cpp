@@ -158,6 +158,8 @@ void visit(CoverageConfig& c, Visit&& f) {
   f("min_view_gain", c.min_view_gain);
   f("samples", c.samples);
   f("candidate_directions", c.candidate_directions);
+  f("candidate_distances", c.candidate_distances);
+  f("refine_rings", c.refine_rings);
   f("selection_render_size", c.selection_render_size);
 }
 

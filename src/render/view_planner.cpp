@@ -1,5 +1,6 @@
 #include "render/view_planner.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -23,10 +24,12 @@ std::string percent(double fraction) {
 
 }  // namespace
 
-std::vector<ViewSpec> candidate_views(const std::vector<ViewSpec> &schedule, int count) {
+std::vector<ViewSpec> candidate_views(const std::vector<ViewSpec> &schedule, int count,
+                                      const std::vector<float> &distances) {
   std::vector<float> radii;
-  for (const auto &v : schedule)
-    if (std::find(radii.begin(), radii.end(), v.radius) == radii.end()) radii.push_back(v.radius);
+  for (float scale : distances)
+    for (const auto &v : schedule)
+      if (std::find(radii.begin(), radii.end(), v.radius * scale) == radii.end()) radii.push_back(v.radius * scale);
   const double pi = 3.14159265358979323846;
   const double golden_angle = 180.0 * (3.0 - std::sqrt(5.0));  // degrees
   std::vector<ViewSpec> out;
@@ -63,6 +66,10 @@ ViewPlanner::ViewPlanner(const Mesh &mesh, const MethodConfig &config)
     fail("coverage.candidate_directions must be in [1, 4096]");
   if (c.selection_render_size < 16 || c.selection_render_size > 8192)
     fail("coverage.selection_render_size must be in [16, 8192]");
+  if (c.refine_rings < 0 || c.refine_rings > 8) fail("coverage.refine_rings must be in [0, 8]");
+  if (c.candidate_distances.empty()) fail("coverage.candidate_distances must not be empty");
+  for (float d : c.candidate_distances)
+    if (!(d >= 0.5f && d <= 10.f)) fail("coverage.candidate_distances must be in [0.5, 10]");
 }
 
 void ViewPlanner::set_region(std::vector<float> region) {
@@ -96,22 +103,68 @@ void ViewPlanner::record(const ViewSpec &view) {
   record(view, frame);
 }
 
-void ViewPlanner::build_candidates() {
-  candidates_built_ = true;
-  const int size = config_.coverage.selection_render_size;
-  const std::vector<ViewSpec> views = candidate_views(config_.camera.views, config_.coverage.candidate_directions);
-  candidates_.resize(views.size());
-  // One candidate per task, each rasterised on one thread: at this size a frame
-  // is small and the threads of one rasterisation would mostly wait for each
-  // other.
+SampleVisibility ViewPlanner::selection_visibility(const ViewSpec &view) const {
+  // One view per task, each rasterised on one thread: at this size a frame is
+  // small and the threads of one rasterisation would mostly wait for each
+  // other. Farther views render larger, so the object spans as many pixels in
+  // each (views at the nearest schedule radius render at
+  // selection_render_size).
+  const int size = static_cast<int>(
+      std::min(8192L, std::lround(config_.coverage.selection_render_size * view.radius / nearest_radius_)));
+  const Camera camera = orbit_camera(view, config_.camera, size);
   RasterOptions one_thread;
   one_thread.threads = 1;
+  const RasterFrame frame = rasterize(mesh_, camera, one_thread);
+  return visible_samples(samples_, camera, frame, config_.coverage.grazing_cos, config_.coverage.face_on_cos);
+}
+
+void ViewPlanner::build_candidates() {
+  candidates_built_ = true;
+  const std::vector<ViewSpec> views = candidate_views(config_.camera.views, config_.coverage.candidate_directions,
+                                                      config_.coverage.candidate_distances);
+  nearest_radius_ = views.empty() ? 1.f : views[0].radius;
+  for (const ViewSpec &v : views) nearest_radius_ = std::min(nearest_radius_, v.radius);
+  candidates_.resize(views.size());
   render_detail::parallel_for(static_cast<int>(views.size()), 0, [&](int i) {
-    const Camera camera = orbit_camera(views[i], config_.camera, size);
-    const RasterFrame frame = rasterize(mesh_, camera, one_thread);
-    candidates_[i] = Candidate{
-        views[i], visible_samples(samples_, camera, frame, config_.coverage.grazing_cos, config_.coverage.face_on_cos)};
+    candidates_[i] = Candidate{views[i], selection_visibility(views[i])};
   });
+}
+
+ViewSpec ViewPlanner::refine(const ViewSpec &start, double start_gain) {
+  // Compass search on the sphere (pattern search, Hooke & Jeeves 1961): rings
+  // of directions around the best view so far, at half the candidates' mean
+  // spacing, then a quarter, ...; the best of a ring replaces the centre when
+  // it gains more. Finds the one direction that looks into a narrow opening
+  // the candidate set straddles.
+  const CoverageConfig &c = config_.coverage;
+  const double pi = 3.14159265358979323846, deg = pi / 180.0;
+  double step = std::sqrt(4.0 * pi / c.candidate_directions) / 2.0;  // radians
+  ViewSpec best = start;
+  double best_gain = start_gain;
+  constexpr int ring = 6;
+  for (int r = 0; r < c.refine_rings; ++r, step /= 2.0) {
+    const double a = best.azimuth_deg * deg, p = best.polar_deg * deg;
+    const Eigen::Vector3d d(std::sin(p) * std::sin(a), std::cos(p), std::sin(p) * std::cos(a));
+    const Eigen::Vector3d helper = std::fabs(d.y()) < 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d e1 = d.cross(helper).normalized(), e2 = d.cross(e1);
+    std::vector<ViewSpec> probes(ring);
+    for (int k = 0; k < ring; ++k) {
+      const double t = 2.0 * pi * k / ring;
+      const Eigen::Vector3d q =
+          (std::cos(step) * d + std::sin(step) * (std::cos(t) * e1 + std::sin(t) * e2)).normalized();
+      double az = std::atan2(q.x(), q.z()) / deg;
+      if (az < 0) az += 360.0;
+      probes[k] = ViewSpec{round_tenth(az), round_tenth(std::acos(std::clamp(q.y(), -1.0, 1.0)) / deg), best.radius};
+    }
+    std::vector<double> gains(ring);
+    render_detail::parallel_for(ring, 0, [&](int k) {
+      gains[k] = target_coverage().gain(selection_visibility(probes[k]), c.grazing_weight, c.face_on_weight);
+    });
+    for (int k = 0; k < ring; ++k)
+      if (gains[k] > best_gain) best_gain = gains[k],
+                                best = probes[k];  // ties: the centre, then the first probe
+  }
+  return best;
 }
 
 std::optional<ViewSpec> ViewPlanner::next_extra_view() {
@@ -151,7 +204,10 @@ std::optional<ViewSpec> ViewPlanner::next_extra_view() {
   }
   candidates_[best].used = true;
   ++extra_views_;
-  return candidates_[best].view;
+  const auto t1 = SteadyClock::now();
+  const ViewSpec chosen = refine(candidates_[best].view, best_gain);
+  selection_s_ += seconds_since(t1);
+  return chosen;
 }
 
 }  // namespace texture

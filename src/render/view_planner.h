@@ -9,6 +9,10 @@
 // coverage.max_extra_views views were added, or no candidate gains
 // coverage.min_view_gain (a closed cavity no outside camera sees). Candidates
 // are rasterised once, at coverage.selection_render_size, when first needed.
+// The chosen candidate is then refined by a compass search (coverage.
+// refine_rings rings of 6 directions around it, each half as wide as the
+// last): a narrow opening is seen fully only from within a few degrees of its
+// axis, finer than the candidates' spacing (25 degrees for 64).
 // Everything is a function of the mesh, the config and the views so far: a
 // resumed run re-derives the same extra views by recording its painted views
 // again.
@@ -78,6 +82,8 @@ class ViewPlanner {
 
  private:
   void build_candidates();
+  SampleVisibility selection_visibility(const ViewSpec &view) const;
+  ViewSpec refine(const ViewSpec &start, double start_gain);
   const SurfaceCoverage &target_coverage() const { return region_ ? *region_ : whole_; }
 
   const Mesh &mesh_;
@@ -93,6 +99,7 @@ class ViewPlanner {
   };
   std::vector<Candidate> candidates_;
   bool candidates_built_ = false;
+  float nearest_radius_ = 1.f;  // of the candidates: renders at selection_render_size
   int extra_views_ = 0;
   std::string stop_reason_;
   double measure_s_ = 0, selection_s_ = 0;
@@ -101,7 +108,8 @@ class ViewPlanner {
 // The candidate directions: `count` Fibonacci points over the sphere as
 // (azimuth, polar) in degrees, rounded to 0.1 degree, at each distinct radius
 // of `schedule`.
-std::vector<ViewSpec> candidate_views(const std::vector<ViewSpec> &schedule, int count);
+std::vector<ViewSpec> candidate_views(const std::vector<ViewSpec> &schedule, int count,
+                                      const std::vector<float> &distances = {1.f});
 
 // Per-sample region weights from a texel mask (channel `channel` of `image` >
 // 0.5, e.g. the meta-texture's edited channel), looked up at each sample's UV.

@@ -135,9 +135,11 @@ TEST(CoverageRun, ScribbleEditReachesTheScribbledTexels) {
   ASSERT_TRUE(j.contains("region"));
   EXPECT_GE(j.at("extra_views").get<int>(), 1);
   EXPECT_GT(j["views"][10]["polar_deg"].get<float>(), 160.f);
-  // Most of the ceiling is reached; 3.9% of it stays unseen at this 256 px render (not
-  // investigated yet: see the report of issue 18).
-  EXPECT_LT(j["region"]["unseen_fraction"].get<double>(), 0.1);
+  // The whole ceiling is reached: seeing all of it needs a view within a few
+  // degrees of the pit's axis, which the compass search around the nearest
+  // candidate (10 degrees off) finds. (Without it 3.9% of the ceiling, one
+  // corner, stayed unseen: no candidate looks that way.)
+  EXPECT_LE(j["region"]["unseen_fraction"].get<double>(), c.coverage.unseen_target);
   EXPECT_GT(j["views"][9]["region_unseen_fraction"].get<double>(),
             0.5);  // fixed views miss the ceiling
 }

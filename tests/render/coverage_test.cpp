@@ -196,6 +196,54 @@ TEST(ViewPlanner, RegionRestrictsTheChoiceToItsArea) {
   EXPECT_NEAR(p.region_area_fraction(), 1.0 / 6.0, 0.002);
 }
 
+// The pit's ceiling as the region: only a view within a few degrees of straight
+// below sees all of it, and no candidate of the 64 is closer than 10 degrees.
+// The compass search around the best candidate finds one that does; without it
+// (refine_rings 0) one extra view leaves part of the ceiling unseen.
+TEST(ViewPlanner, RefinementFindsTheViewIntoANarrowOpening) {
+  const Mesh mesh = pit_mesh();
+  auto first_extra = [&](int rings) {
+    MethodConfig c = pit_config();
+    c.coverage.views = "auto";
+    c.coverage.refine_rings = rings;
+    ViewPlanner p(mesh, c);
+    std::vector<float> ceiling(p.samples().size(), 0.f);
+    const float top = 0.25f - 0.3f + 0.35f;  // pit_test_mesh: box bottom + pit depth
+    for (std::size_t i = 0; i < ceiling.size(); ++i)
+      ceiling[i] = std::fabs(p.samples().position[i].y() - top) < 1e-4f &&
+                   std::fabs(p.samples().position[i].x()) < 0.08f && std::fabs(p.samples().position[i].z()) < 0.08f;
+    p.set_region(ceiling);
+    for (const ViewSpec &v : c.camera.views) p.record(v);
+    const auto v = p.next_extra_view();
+    EXPECT_TRUE(v);
+    p.record(*v);
+    return std::make_pair(*v, p.steps().back().region_unseen_fraction);
+  };
+  const auto [coarse, coarse_unseen] = first_extra(0);
+  const auto [refined, refined_unseen] = first_extra(3);
+  EXPECT_LT(coarse.polar_deg,
+            171.f);  // the nearest candidate, 10 degrees off the axis
+  EXPECT_GT(coarse_unseen, 0.1) << coarse.azimuth_deg << "/" << coarse.polar_deg;
+  EXPECT_GT(refined.polar_deg, 174.f);
+  EXPECT_LT(refined_unseen, 0.02) << refined.azimuth_deg << "/" << refined.polar_deg;  // the rim, within a pixel
+}
+
+TEST(ViewPlanner, CandidatesAtEveryDistanceFactor) {
+  const auto views = candidate_views({{0, 60, 1.5f}, {10, 60, 1.2f}}, 10, {1.f, 2.f});
+  ASSERT_EQ(views.size(), 40u);
+  EXPECT_EQ(views[0].radius, 1.5f);
+  EXPECT_EQ(views[10].radius, 1.2f);
+  EXPECT_EQ(views[20].radius, 3.f);
+  EXPECT_EQ(views[30].radius, 2.4f);
+  MethodConfig c = centred_config();
+  c.coverage.candidate_distances = {};
+  const Mesh cube = test::cube_mesh(Eigen::Vector3f::Zero(), 0.3f);
+  EXPECT_THROW(ViewPlanner(cube, c), Error);
+  c.coverage.candidate_distances = {1.f};
+  c.coverage.refine_rings = -1;
+  EXPECT_THROW(ViewPlanner(cube, c), Error);
+}
+
 TEST(ViewPlanner, FibonacciCandidatesAtEveryScheduleRadius) {
   const auto views = candidate_views({{0, 60, 1.5f}, {10, 60, 1.2f}, {20, 60, 1.5f}}, 50);
   ASSERT_EQ(views.size(), 100u);

@@ -160,6 +160,7 @@ void visit(CoverageConfig& c, Visit&& f) {
   f("candidate_directions", c.candidate_directions);
   f("candidate_distances", c.candidate_distances);
   f("refine_rings", c.refine_rings);
+  f("refine_min_improvement", c.refine_min_improvement);
   f("selection_render_size", c.selection_render_size);
 }
 

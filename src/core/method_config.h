@@ -163,7 +163,8 @@ struct CoverageConfig {
   int samples = 100000;          // surface samples (at least one per face), area-weighted
   int candidate_directions = 64;   // Fibonacci directions over the sphere, at each schedule radius
   std::vector<float> candidate_distances = {1.f};  // ... times each of these (see docs/PAINTING.md)
-  int refine_rings = 3;            // compass search around the chosen candidate: rings of 6 (0 = off)
+  int refine_rings = 3;            // compass search around the chosen candidate: rings of 6 (0 = off) ...
+  float refine_min_improvement = 0.2f;  // ... moving when a probe sees this much more unseen area
   int selection_render_size = 128;  // render size of the candidate views' visibility
 };
 

@@ -130,17 +130,20 @@ void ViewPlanner::build_candidates() {
   });
 }
 
-ViewSpec ViewPlanner::refine(const ViewSpec &start, double start_gain) {
+ViewSpec ViewPlanner::refine(const ViewSpec &start, double start_unseen_gain) {
   // Compass search on the sphere (pattern search, Hooke & Jeeves 1961): rings
   // of directions around the best view so far, at half the candidates' mean
   // spacing, then a quarter, ...; the best of a ring replaces the centre when
-  // it gains more. Finds the one direction that looks into a narrow opening
-  // the candidate set straddles.
+  // it sees more of the still-unseen area. Finds the one direction that looks
+  // into a narrow opening the candidate set straddles. Only unseen area
+  // counts here: grazing area is seen from a broad cone of directions, which
+  // the candidates sample well enough, and chasing the 128 px score of
+  // grazing area would trade away unseen area the candidate already saw.
   const CoverageConfig &c = config_.coverage;
   const double pi = 3.14159265358979323846, deg = pi / 180.0;
   double step = std::sqrt(4.0 * pi / c.candidate_directions) / 2.0;  // radians
   ViewSpec best = start;
-  double best_gain = start_gain;
+  double best_gain = start_unseen_gain;
   constexpr int ring = 6;
   for (int r = 0; r < c.refine_rings; ++r, step /= 2.0) {
     const double a = best.azimuth_deg * deg, p = best.polar_deg * deg;
@@ -157,12 +160,10 @@ ViewSpec ViewPlanner::refine(const ViewSpec &start, double start_gain) {
       probes[k] = ViewSpec{round_tenth(az), round_tenth(std::acos(std::clamp(q.y(), -1.0, 1.0)) / deg), best.radius};
     }
     std::vector<double> gains(ring);
-    render_detail::parallel_for(ring, 0, [&](int k) {
-      gains[k] = target_coverage().gain(selection_visibility(probes[k]), c.grazing_weight, c.face_on_weight);
-    });
-    for (int k = 0; k < ring; ++k)
-      if (gains[k] > best_gain) best_gain = gains[k],
-                                best = probes[k];  // ties: the centre, then the first probe
+    render_detail::parallel_for(
+        ring, 0, [&](int k) { gains[k] = target_coverage().gain(selection_visibility(probes[k]), 0.0); });
+    const int k = static_cast<int>(std::max_element(gains.begin(), gains.end()) - gains.begin());  // ties: the first
+    if (gains[k] > best_gain * (1.0 + c.refine_min_improvement)) best_gain = gains[k], best = probes[k];
   }
   return best;
 }
@@ -205,7 +206,7 @@ std::optional<ViewSpec> ViewPlanner::next_extra_view() {
   candidates_[best].used = true;
   ++extra_views_;
   const auto t1 = SteadyClock::now();
-  const ViewSpec chosen = refine(candidates_[best].view, best_gain);
+  const ViewSpec chosen = refine(candidates_[best].view, target.gain(candidates_[best].visibility, 0.0));
   selection_s_ += seconds_since(t1);
   return chosen;
 }

@@ -83,7 +83,7 @@ class ViewPlanner {
  private:
   void build_candidates();
   SampleVisibility selection_visibility(const ViewSpec &view) const;
-  ViewSpec refine(const ViewSpec &start, double start_gain);
+  ViewSpec refine(const ViewSpec &start, double start_unseen_gain);
   const SurfaceCoverage &target_coverage() const { return region_ ? *region_ : whole_; }
 
   const Mesh &mesh_;

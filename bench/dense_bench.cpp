@@ -80,7 +80,7 @@ double uniform(std::uint64_t seed) { return (splitmix64(seed) >> 11) * (1.0 / 90
 // direction seeded by the edge (so the result is the same whatever the face
 // order), which bends the four children off their parent's plane as a scan's
 // noise would.
-Mesh subdivide(const Mesh &in, std::uint64_t seed) {
+Mesh subdivide(const Mesh& in, std::uint64_t seed) {
   Mesh out;
   out.positions = in.positions;
   out.faces.reserve(4 * in.faces.size());
@@ -98,7 +98,7 @@ Mesh subdivide(const Mesh &in, std::uint64_t seed) {
     }
     return it->second;
   };
-  for (const auto &f : in.faces) {
+  for (const auto& f : in.faces) {
     const int a = f[0], b = f[1], c = f[2];
     const int ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
     out.faces.emplace_back(a, ab, ca);
@@ -109,18 +109,18 @@ Mesh subdivide(const Mesh &in, std::uint64_t seed) {
   return out;
 }
 
-void write_off(const std::string &path, const Mesh &m) {
-  std::FILE *f = std::fopen(path.c_str(), "wb");
+void write_off(const std::string& path, const Mesh& m) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) throw std::runtime_error("cannot write " + path);
   std::fprintf(f, "OFF\n%zu %zu 0\n", m.positions.size(), m.faces.size());
-  for (const auto &p : m.positions) std::fprintf(f, "%.7g %.7g %.7g\n", p.x(), p.y(), p.z());
-  for (const auto &t : m.faces) std::fprintf(f, "3 %d %d %d\n", t[0], t[1], t[2]);
+  for (const auto& p : m.positions) std::fprintf(f, "%.7g %.7g %.7g\n", p.x(), p.y(), p.z());
+  for (const auto& t : m.faces) std::fprintf(f, "3 %d %d %d\n", t[0], t[1], t[2]);
   std::fclose(f);
 }
 
 // Binary little-endian PLY, the layout scanners and MeshLab write.
-void write_ply(const std::string &path, const Mesh &m) {
-  std::FILE *f = std::fopen(path.c_str(), "wb");
+void write_ply(const std::string& path, const Mesh& m) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) throw std::runtime_error("cannot write " + path);
   std::fprintf(f,
                "ply\nformat binary_little_endian 1.0\nelement vertex "
@@ -128,8 +128,8 @@ void write_ply(const std::string &path, const Mesh &m) {
                "property float z\nelement face %zu\nproperty list uchar int "
                "vertex_indices\nend_header\n",
                m.positions.size(), m.faces.size());
-  for (const auto &p : m.positions) std::fwrite(p.data(), sizeof(float), 3, f);
-  for (const auto &t : m.faces) {
+  for (const auto& p : m.positions) std::fwrite(p.data(), sizeof(float), 3, f);
+  for (const auto& t : m.faces) {
     const unsigned char n = 3;
     std::fwrite(&n, 1, 1, f);
     std::fwrite(t.data(), sizeof(int), 3, f);
@@ -143,7 +143,7 @@ struct Stage {
   std::string note;
 };
 
-Stage timed(const std::string &name, const std::function<std::string()> &fn) {
+Stage timed(const std::string& name, const std::function<std::string()>& fn) {
   reset_peak_rss();
   const auto start = SteadyClock::now();
   const double cpu0 = cpu_seconds();
@@ -158,7 +158,7 @@ Stage timed(const std::string &name, const std::function<std::string()> &fn) {
   return s;
 }
 
-std::string fmt(const char *f, double a, double b = 0, double c = 0, double d = 0) {
+std::string fmt(const char* f, double a, double b = 0, double c = 0, double d = 0) {
   char buf[256];
   std::snprintf(buf, sizeof buf, f, a, b, c, d);
   return buf;
@@ -168,8 +168,8 @@ std::string fmt(const char *f, double a, double b = 0, double c = 0, double d = 
 // `stages` picks what runs (a profiler wants one stage alone): "load",
 // "unwrap", "export", "view"; export and view need unwrap. The meshes are
 // written only when missing.
-void run_level(const std::string &source, int level, const fs::path &dir, const std::string &stages) {
-  auto want = [&](const char *s) { return stages.find(s) != std::string::npos; };
+void run_level(const std::string& source, int level, const fs::path& dir, const std::string& stages) {
+  auto want = [&](const char* s) { return stages.find(s) != std::string::npos; };
   Mesh mesh = load_mesh(source);
   for (int l = 0; l < level; ++l) mesh = subdivide(mesh, 0x19u + l);
   const std::string base = (dir / ("dense" + std::to_string(mesh.faces.size()))).string();
@@ -186,7 +186,7 @@ void run_level(const std::string &source, int level, const fs::path &dir, const 
   MeshLoadOptions no_textures;
   no_textures.load_textures = false;
   if (want("load"))
-    for (const char *ext : {".obj", ".ply", ".off", ".glb"})
+    for (const char* ext : {".obj", ".ply", ".off", ".glb"})
       timed(std::string("load ") + (ext + 1), [&] {
         const Mesh m = load_mesh(base + ext, no_textures);
         return fmt("%.0f faces, %.0f MB file", m.faces.size(), fs::file_size(base + ext) / 1e6);
@@ -223,45 +223,49 @@ void run_level(const std::string &source, int level, const fs::path &dir, const 
   Image atlas(n, n, 3), meta(n, n, 3, 0.f), target(size, size, 3, 0.5f);
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x) target.at(x, y, 0) = 0.5f + 0.3f * std::sin(0.05f * x);
-  const auto &dc = cfg.trimap.default_color;
+  const auto& dc = cfg.trimap.default_color;
   for (std::size_t i = 0; i < static_cast<std::size_t>(n) * n; ++i)
     for (int c = 0; c < 3; ++c) atlas.data[3 * i + c] = dc[c];
-  RasterFrame frame;
-  Image rgb_raw, z_cache;
-  TrimapInputs ti;
-  Trimap trimap;
-  reset_peak_rss();
-  const auto view_start = SteadyClock::now();
-  const double view_cpu0 = cpu_seconds();
-  timed("view render", [&] {
-    rasterize_into(mesh, camera, frame);
-    rgb_raw = render_from_frame(frame, atlas, &target, true);
-    z_cache = render_from_frame(frame, meta, nullptr, false);
-    return fmt("%.0f^2", size);
-  });
-  timed("view trimap", [&] {
-    ti = trimap_inputs_from_render(frame, rgb_raw, z_cache);
-    trimap = calculate_trimap(ti, TrimapMode::generation, cfg.trimap);
-    return std::string();
-  });
-  timed("view projection", [&] {
-    ProjectBackInputs pb;
-    pb.frame = &frame;
-    pb.background = target;
-    pb.target = target;
-    pb.update_mask = trimap.update;
-    pb.z_normals = ti.z_normals;
-    const ProjectionResult r = project_back(pb, z_cache, atlas, meta, cfg.projection);
-    return fmt("direct, %.0f + %.0f CG iterations", r.iterations_rgb, r.iterations_meta);
-  });
-  std::printf("  %-20s %8.3f s wall %8.3f s cpu  peak %6.0f MiB\n", "view total", seconds_since(view_start),
-              cpu_seconds() - view_cpu0, peak_rss_mib());
+  // Twice: the first (cold) view of a process pays the page faults of fresh 1200^2 buffers and
+  // the allocator's growth; the second is what every later view of a paint run costs.
+  for (const std::string pass : {"view (cold)", "view (warm)"}) {
+    RasterFrame frame;
+    Image rgb_raw, z_cache;
+    TrimapInputs ti;
+    Trimap trimap;
+    reset_peak_rss();
+    const auto view_start = SteadyClock::now();
+    const double view_cpu0 = cpu_seconds();
+    timed((pass + " render").c_str(), [&] {
+      rasterize_into(mesh, camera, frame);
+      rgb_raw = render_from_frame(frame, atlas, &target, true);
+      z_cache = render_from_frame(frame, meta, nullptr, false);
+      return fmt("%.0f^2", size);
+    });
+    timed((pass + " trimap").c_str(), [&] {
+      ti = trimap_inputs_from_render(frame, rgb_raw, z_cache);
+      trimap = calculate_trimap(ti, TrimapMode::generation, cfg.trimap);
+      return std::string();
+    });
+    timed((pass + " projection").c_str(), [&] {
+      ProjectBackInputs pb;
+      pb.frame = &frame;
+      pb.background = target;
+      pb.target = target;
+      pb.update_mask = trimap.update;
+      pb.z_normals = ti.z_normals;
+      const ProjectionResult r = project_back(pb, z_cache, atlas, meta, cfg.projection);
+      return fmt("direct, %.0f + %.0f CG iterations", r.iterations_rgb, r.iterations_meta);
+    });
+    std::printf("  %-20s %8.3f s wall %8.3f s cpu  peak %6.0f MiB\n", (pass + " total").c_str(),
+                seconds_since(view_start), cpu_seconds() - view_cpu0, peak_rss_mib());
+  }
 }
 
 }  // namespace
 }  // namespace texture
 
-int main(int argc, char **argv) {
+int main(int argc, char** argv) {
   namespace fs = std::filesystem;
   texture::keep_freed_memory_for_reuse();
   std::vector<int> levels = {0, 1, 2, 3};
@@ -300,7 +304,7 @@ int main(int argc, char **argv) {
     if (pid == 0) {
       try {
         texture::run_level(source, level, dir, stages);
-      } catch (const std::exception &e) {
+      } catch (const std::exception& e) {
         std::fprintf(stderr, "error: %s\n", e.what());
         std::_Exit(1);
       }

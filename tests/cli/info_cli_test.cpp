@@ -38,7 +38,7 @@ TEST(InfoCli, TexturedFromTheHeaderWithoutDecoding) {
   r = test::run_cli("info " + shell_quote((dir / "m.obj").string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("(textured)"), std::string::npos) << r.out;
-  r = test::run_cli("render " + shell_quote((dir / "m.obj").string()) + " --what color -o " +
+  r = test::run_cli("render " + shell_quote((dir / "m.obj").string()) + " --what color --view 0,60,1.5 -o " +
                     shell_quote((dir / "c.png").string()));
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("cut.png"), std::string::npos) << r.err;

@@ -17,12 +17,13 @@ namespace texture {
 struct MeshLoadOptions {
   std::string up = "y";       // "y" | "z": "z" rotates a Z-up asset so that +Z becomes +Y
   bool load_textures = true;  // load map_Kd / baseColorTexture images into Material
-  // With load_textures: check each texture file's header (and that it exists) with the same
-  // errors, but leave diffuse_texture empty (`texture info`: no decode).
-  bool texture_headers_only = false;
   // glTF buffers and images outside the model's folder (absolute paths, file: URIs, ../ or links
   // leading out) are refused unless this is set (--allow-external-files).
   bool allow_external_files = false;
+  // With load_textures: check each texture file's header (and that it exists) with the same
+  // errors, but leave diffuse_texture empty (`texture info`: no decode). Last, so that the
+  // brace-initialised {up, load_textures, allow_external_files} of the callers keep their meaning.
+  bool texture_headers_only = false;
 };
 
 // Positions are welded by exact equality (assimp splits them at UV / normal seams), so that

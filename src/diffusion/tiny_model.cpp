@@ -167,7 +167,7 @@ CLIPTextModel random_text_encoder(const CLIPTextConfig& c, c10::ScalarType dtype
   return m;
 }
 
-TinyVocabulary tiny_vocabulary() {
+TinyVocabulary tiny_vocabulary(std::size_t pad_to) {
   TinyVocabulary v;
   const auto symbols = byte_symbols();
   for (const auto& s : symbols) v.tokens.push_back(utf8(s.second));
@@ -179,6 +179,7 @@ TinyVocabulary tiny_vocabulary() {
               {"o", "f</w>"}, {"e", "r</w>"},  {"o", "n</w>"}, {"c", "a"},     {"ca", "t</w>"}, {"a", "t</w>"},
               {"p", "h"},    {"ph", "o"},     {"pho", "t"}, {"phot", "o</w>"}};
   for (const auto& m : v.merges) v.tokens.push_back(m.first + m.second);
+  for (std::size_t i = 0; v.tokens.size() + 2 < pad_to; ++i) v.tokens.push_back("<|unused" + std::to_string(i) + "|>");
   v.tokens.push_back("<|startoftext|>");
   v.tokens.push_back("<|endoftext|>");
   return v;
@@ -213,7 +214,8 @@ void make_random_model(const std::string& out_dir, const MakeModelOptions& o) {
   const DType on_disk = o.full_size ? DType::F16 : DType::F32;
   // Generated in float32 (so that tiny and full-size draws do not depend on a dtype), saved
   // in `on_disk`; one component at a time to bound memory.
-  const auto vocab = tiny_vocabulary();
+  // Full size: the tokenizer has the text encoder's 49408 rows (training checks they agree).
+  const auto vocab = tiny_vocabulary(o.full_size ? random_text_config(true, 0).vocab_size : 0);
   write_tokenizer_folder((root / "tokenizer").string(), vocab);
   {
     const auto c = random_text_config(o.full_size, static_cast<std::int64_t>(vocab.tokens.size()));

@@ -41,7 +41,11 @@ struct TinyVocabulary {
   std::vector<std::string> tokens;                            // id -> token
   std::vector<std::pair<std::string, std::string>> merges;  // in rank order
 };
-TinyVocabulary tiny_vocabulary();
+// `pad_to` > 0: unused filler tokens before the two special ones, up to `pad_to` tokens, so that
+// a full-size model's tokenizer has the 49408 rows of its text encoder (training appends the
+// new tokens after the last id, as in the reference) with the specials at CLIP's 49406 / 49407.
+// The fillers are never produced by the merges, so tokenization is unchanged.
+TinyVocabulary tiny_vocabulary(std::size_t pad_to = 0);
 void write_tokenizer_folder(const std::string& dir, const TinyVocabulary& v);
 
 struct MakeModelOptions {

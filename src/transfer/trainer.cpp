@@ -334,7 +334,12 @@ float ConceptTrainer::step(const TrainExample& example, std::int64_t step) {
   const float value = loss.item<float>();
   if (!std::isfinite(value)) fail("training: the loss is not finite at step " + std::to_string(step));
   (m.compute == at::kHalf ? loss * m.loss_scale : loss).backward();
-  m.apply_gradients();  // the next step's zero_grad clears what it leaves
+  m.apply_gradients();
+  // The gradients are dropped, not kept zeroed for the next step: between steps (and so while a
+  // checkpoint is written) a full-size UNet's 3.5 GB of float32 gradients are not held. The
+  // final save of a full-size `learn` was killed for memory on a 24 GB machine without this.
+  for (auto& group : m.optimizer->param_groups())
+    for (auto& p : group.params()) p.mutable_grad().reset();
   m.steps_done = step + 1;
   m.history.push_back(value);
   return value;

@@ -1,6 +1,7 @@
 // make_random_model writes a complete diffusers folder that every loader reads like a
 // downloaded one: UNet of the right kind, VAE with SD's 1/8 latent, text encoder, tokenizer.
 #include <gtest/gtest.h>
+#include <set>
 
 #include <filesystem>
 #include <fstream>
@@ -94,6 +95,30 @@ TEST(TinyModel, VocabularyHasTheClipLayout) {
     EXPECT_NE(std::find(v.tokens.begin(), end, v.merges[i].first), end) << i;
     EXPECT_NE(std::find(v.tokens.begin(), end, v.merges[i].second), end) << i;
   }
+}
+
+TEST(TinyModel, FullSizeVocabularyIsPaddedToTheTextEncodersRows) {
+  const auto tiny = tiny_vocabulary();
+  const auto full = tiny_vocabulary(static_cast<std::size_t>(random_text_config(true, 0).vocab_size));
+  ASSERT_EQ(full.tokens.size(), 49408u);
+  EXPECT_EQ(full.tokens[49406], "<|startoftext|>");
+  EXPECT_EQ(full.tokens[49407], "<|endoftext|>");
+  EXPECT_EQ(full.merges, tiny.merges);
+  // Every id below the fillers is the tiny vocabulary's, and no token appears twice.
+  for (std::size_t i = 0; i + 2 < tiny.tokens.size(); ++i) ASSERT_EQ(full.tokens[i], tiny.tokens[i]) << i;
+  std::set<std::string> unique(full.tokens.begin(), full.tokens.end());
+  EXPECT_EQ(unique.size(), full.tokens.size());
+  // The same prompt gives the same ids below the fillers, the specials at CLIP's ids.
+  const fs::path dt = test::temp_dir("tiny_vocab_tiny"), df = test::temp_dir("tiny_vocab_full");
+  write_tokenizer_folder(dt.string(), tiny);
+  write_tokenizer_folder(df.string(), full);
+  const ClipTokenizer tt = ClipTokenizer::load(dt.string()), tf = ClipTokenizer::load(df.string());
+  EXPECT_EQ(tf.vocab_size(), 49408u);
+  EXPECT_EQ(tf.start_id(), 49406);
+  EXPECT_EQ(tf.end_id(), 49407);
+  const auto a = tt.encode("a photo of the cat", TokenizerMode::HfSd2);
+  EXPECT_EQ(a, tf.encode("a photo of the cat", TokenizerMode::HfSd2));
+  EXPECT_LT(a.size(), 10u);  // the merges joined symbols
 }
 
 TEST(TinyModel, FullSizeConfigsAreTheSd2Sizes) {

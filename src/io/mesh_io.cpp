@@ -301,18 +301,11 @@ Mesh load_with_assimp(const std::string& path, const std::string& ext, const std
   SceneFlattener flat(*scene, path);
   flat.visit(*scene->mRootNode, aiMatrix4x4());
   Mesh mesh = std::move(flat.mesh);
-  if (!flat.all_uvs) {  // partial UVs would leave some faces without a place in
-                        // the atlas
+  if (!flat.all_uvs) {  // partial UVs would leave some faces without a place in the atlas
     mesh.uvs.clear();
     mesh.uv_faces.clear();
   }
-  if (flat.all_normals) {
-    mesh.normals.resize(mesh.positions.size());
-    for (size_t i = 0; i < mesh.positions.size(); ++i) {
-      const float len = flat.normal_sums[i].norm();
-      mesh.normals[i] = len > 0.f ? Eigen::Vector3f(flat.normal_sums[i] / len) : Eigen::Vector3f(0.f, 1.f, 0.f);
-    }
-  }
+  if (flat.all_normals) mesh.normals = normals_from_sums(flat.normal_sums);
   for (unsigned i = 0; i < scene->mNumMaterials; ++i)
     mesh.materials.push_back(scene->mMaterials[i] ? convert_material(*scene, *scene->mMaterials[i], path, options)
                                                   : Material{});

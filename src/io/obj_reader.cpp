@@ -22,8 +22,7 @@ using namespace text_tokens;
 struct IndexKind {
   const char* name;
   long long count = 0;         // lines seen so far
-  long long max_positive = 0;  // largest 1-based reference (forward references
-                               // are checked at the end)
+  long long max_positive = 0;  // largest 1-based reference (forward references are checked at the end)
   size_t max_line = 0;
 };
 

@@ -35,6 +35,15 @@ int quad_fan_start(const Eigen::Vector3f* p) {
 
 }  // namespace
 
+std::vector<Eigen::Vector3f> normals_from_sums(const std::vector<Eigen::Vector3f>& sums) {
+  std::vector<Eigen::Vector3f> normals(sums.size());
+  for (size_t i = 0; i < sums.size(); ++i) {
+    const float len = sums[i].norm();
+    normals[i] = len > 0.f ? Eigen::Vector3f(sums[i] / len) : Eigen::Vector3f(0.f, 1.f, 0.f);
+  }
+  return normals;
+}
+
 Mesh mesh_from_polygon_soup(const PolygonSoup& soup, const std::string& path) {
   Mesh mesh;
   const size_t corners = soup.corner_position.size();
@@ -103,11 +112,7 @@ Mesh mesh_from_polygon_soup(const PolygonSoup& soup, const std::string& path) {
   }
   if (with_normals) {
     normal_sums.resize(mesh.positions.size(), Eigen::Vector3f::Zero());
-    mesh.normals.resize(mesh.positions.size());
-    for (size_t i = 0; i < mesh.positions.size(); ++i) {
-      const float len = normal_sums[i].norm();
-      mesh.normals[i] = len > 0.f ? Eigen::Vector3f(normal_sums[i] / len) : Eigen::Vector3f(0.f, 1.f, 0.f);
-    }
+    mesh.normals = normals_from_sums(normal_sums);
   }
   return mesh;
 }

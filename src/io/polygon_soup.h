@@ -27,6 +27,10 @@ struct PolygonSoup {
 
 // Faces, UVs, normals and face_material (materials are the caller's). Throws Error naming `path`
 // for a non-finite coordinate, as the assimp path does.
+// Per-position normals from the sums of their corners' unit normals: the mean direction, or +Y
+// where the corners cancel (both readers and the assimp path use this).
+std::vector<Eigen::Vector3f> normals_from_sums(const std::vector<Eigen::Vector3f>& sums);
+
 Mesh mesh_from_polygon_soup(const PolygonSoup& soup, const std::string& path);
 
 }  // namespace texture

@@ -27,13 +27,7 @@ std::string vase() { return (test::source_dir() / "examples" / "vase.obj").strin
 
 using test::gradient_atlas;
 
-int nonempty_lines(const std::string& text) {
-  std::stringstream ss(text);
-  std::string line;
-  int n = 0;
-  while (std::getline(ss, line)) n += !line.empty();
-  return n;
-}
+using test::nonempty_lines;
 
 struct EditCli : ::testing::Test {
   void SetUp() override {

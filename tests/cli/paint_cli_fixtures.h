@@ -11,6 +11,7 @@
 #include <fstream>
 #include <iterator>
 #include <mutex>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -28,6 +29,15 @@ inline const bool kPassiveOpenMp = [] { return ::setenv("OMP_WAIT_POLICY", "PASS
 inline std::string read_text(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Lines of `text` that are not empty (progress and messages on stderr, one per line).
+inline int nonempty_lines(const std::string& text) {
+  std::stringstream ss(text);
+  std::string line;
+  int n = 0;
+  while (std::getline(ss, line)) n += !line.empty();
+  return n;
 }
 
 inline void write_text(const std::filesystem::path& p, const std::string& text) {

@@ -26,13 +26,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 using test::shell_quote;
 
-int nonempty_lines(const std::string& text) {
-  std::stringstream ss(text);
-  std::string line;
-  int n = 0;
-  while (std::getline(ss, line)) n += !line.empty();
-  return n;
-}
+using test::nonempty_lines;
 
 std::string canonical_path(const fs::path& p) { return fs::weakly_canonical(fs::absolute(p)).string(); }
 std::string q(const fs::path& p) { return shell_quote(p.string()); }

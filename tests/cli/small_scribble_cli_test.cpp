@@ -16,6 +16,7 @@
 
 namespace texture {
 namespace {
+using test::texel_diff;
 namespace fs = std::filesystem;
 using test::shell_quote;
 
@@ -63,15 +64,6 @@ struct SmallScribbleCli : ::testing::Test {
   fs::path dir;
   Image atlas;
 };
-
-float texel_diff(const Image& a, const Image& b, int x, int y) {
-  float d = 0.f;
-  for (int c = 0; c < 3; ++c) {
-    const size_t i = (static_cast<size_t>(y) * a.width + x) * 3 + c;
-    d = std::max(d, std::fabs(a.data[i] - b.data[i]));
-  }
-  return d;
-}
 
 TEST_F(SmallScribbleCli, A24TexelScribbleChangesTheTexelsAroundItAndNothingFarFromIt) {
   const int x0 = 500, y0 = 500, side = 24;

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/file_util.h"
+#include "flat_view_generator.h"
 #include "pipeline/paint_run.h"
 #include "pipeline/run_dir.h"
 #include "render/coverage_test_meshes.h"
@@ -18,16 +19,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class FlatGenerator : public ViewGenerator {
- public:
-  explicit FlatGenerator(int size) : size_(size) {}
-  Image generate(const ViewDiffusionInput &input, const std::function<void(int, int)> &) override {
-    return Image(size_, size_, 3, 0.2f + 0.05f * static_cast<float>(input.view_index % 10));
-  }
-
- private:
-  int size_;
-};
 
 MethodConfig run_config(const std::string &views) {
   MethodConfig c;
@@ -60,7 +51,7 @@ nlohmann::json coverage_of(const fs::path &dir) { return nlohmann::json::parse(r
 
 TEST(CoverageRun, FixedScheduleIsPaintedUnchangedAndMeasured) {
   const MethodConfig c = run_config("fixed");
-  FlatGenerator gen(c.crop.image_size);
+  test::FlatViewGenerator gen(c.crop.image_size);
   const fs::path dir = test::temp_dir("coverage-fixed") / "run";
   const PaintOutcome out = run_paint_job(pit(), c, quiet_job(dir), gen);
   ASSERT_TRUE(out.complete);
@@ -79,7 +70,7 @@ TEST(CoverageRun, FixedScheduleIsPaintedUnchangedAndMeasured) {
 
 TEST(CoverageRun, AutoViewsPaintThePitAndResumeReDerivesThem) {
   const MethodConfig c = run_config("auto");
-  FlatGenerator gen(c.crop.image_size);
+  test::FlatViewGenerator gen(c.crop.image_size);
   const fs::path root = test::temp_dir("coverage-auto");
   const PaintOutcome whole = run_paint_job(pit(), c, quiet_job(root / "whole"), gen);
   ASSERT_TRUE(whole.complete);
@@ -118,7 +109,7 @@ TEST(CoverageRun, AutoViewsPaintThePitAndResumeReDerivesThem) {
 // texels.
 TEST(CoverageRun, ScribbleEditReachesTheScribbledTexels) {
   MethodConfig c = run_config("auto");
-  FlatGenerator gen(c.crop.image_size);
+  test::FlatViewGenerator gen(c.crop.image_size);
   const int n = c.atlas.texture_size;
   const Image atlas(n, n, 3, 0.5f);
   Image scribble = atlas;

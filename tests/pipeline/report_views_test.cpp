@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/file_util.h"
+#include "flat_view_generator.h"
 #include "pipeline/paint_run.h"
 #include "render/coverage_test_meshes.h"
 #include "support/test_support.h"
@@ -16,16 +17,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class GreyGenerator : public ViewGenerator {
- public:
-  explicit GreyGenerator(int size) : size_(size) {}
-  Image generate(const ViewDiffusionInput& input, const std::function<void(int, int)>&) override {
-    return Image(size_, size_, 3, 0.2f + 0.05f * static_cast<float>(input.view_index % 10));
-  }
-
- private:
-  int size_;
-};
 
 TEST(RunReportOfAutoViews, ListsTheExtraViewsWithTheirImages) {
   MethodConfig c;  // the pit of coverage_run_test: its floor needs an extra view from below
@@ -42,7 +33,7 @@ TEST(RunReportOfAutoViews, ListsTheExtraViewsWithTheirImages) {
   job.run_dir = test::temp_dir("report_auto_views") / "run";
   job.quiet = true;
   job.turntable_frames = 0;
-  GreyGenerator gen(c.crop.image_size);
+  test::FlatViewGenerator gen(c.crop.image_size);
   ASSERT_TRUE(run_paint_job(pit, c, job, gen).complete);
 
   const auto coverage = nlohmann::json::parse(read_file_text(job.run_dir / "coverage.json"));

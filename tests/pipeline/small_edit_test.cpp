@@ -18,6 +18,7 @@
 
 namespace texture {
 namespace {
+using test::texel_diff;
 
 // Each view's crop comes back in the colour of its view index.
 class SolidViewGenerator : public ViewGenerator {
@@ -78,15 +79,6 @@ Image scribbled(const Image& atlas, int x0, int y0, int w, int h) {
       p[0] = 1.f, p[1] = 0.f, p[2] = 0.f;
     }
   return s;
-}
-
-float texel_diff(const Image& a, const Image& b, int x, int y) {
-  float d = 0.f;
-  for (int c = 0; c < 3; ++c) {
-    const size_t i = (static_cast<size_t>(y) * a.width + x) * 3 + c;
-    d = std::max(d, std::fabs(a.data[i] - b.data[i]));
-  }
-  return d;
 }
 
 TEST(SmallScribble, A24TexelScribbleOnA1024AtlasIsRepaintedAndNothingFarFromIt) {

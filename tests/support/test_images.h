@@ -1,6 +1,8 @@
 // Procedural images shared by the painting and editing tests.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 
 #include "image/image.h"
@@ -19,6 +21,16 @@ inline Image gradient_atlas(int n) {
       p[2] = 0.3f;
     }
   return a;
+}
+
+// The largest channel difference of RGB images a and b at texel (x, y).
+inline float texel_diff(const Image& a, const Image& b, int x, int y) {
+  float d = 0.f;
+  for (int c = 0; c < 3; ++c) {
+    const std::size_t i = (static_cast<std::size_t>(y) * a.width + x) * 3 + c;
+    d = std::max(d, std::fabs(a.data[i] - b.data[i]));
+  }
+  return d;
 }
 
 }  // namespace texture::test

@@ -19,8 +19,6 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(TEXTURE_BUILD_TESTS "Build the test suite" ON)
 option(TEXTURE_BUILD_BENCH "Build the benchmarks" ON)
 option(TEXTURE_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
-set(TEXTURE_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
-    "The shared folder with reference fixtures and tools (tests only)")
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -150,6 +148,8 @@ foreach(lib THREE CHARTJS)
     target_compile_definitions(texture_report PRIVATE TEXTURE_${lib}_DIR="${TEXTURE_${lib}_DIR}")
   endif()
 endforeach()
+# batch: `texture batch`'s manifest, claims, status, gallery and Slurm script; torch-free.
+texture_module(batch DEPS texture_report)
 # pipeline: the painting / editing loop that joins paint and diffusion.
 texture_module(pipeline TORCH DEPS texture_paint texture_paint_adam texture_diffusion texture_report)
 # transfer: the training data set is torch-free (`texture dataset`); the trainer is not.
@@ -162,6 +162,8 @@ texture_module(transfer TORCH DIR transfer SOURCES trainer.cpp DEPS texture_tran
 # (src/cli/registry.h). A file that needs libtorch (or pipeline / transfer's trainer) is
 # listed here, one per line; every other src/cli/*.cpp is torch-free and in both binaries.
 set(TEXTURE_NETWORK_CLI
+    cmd_batch.cpp
+    cmd_batch_run.cpp
     cmd_bench.cpp
     cmd_dataset.cpp
     cmd_debug.cpp
@@ -187,13 +189,13 @@ list(TRANSFORM TEXTURE_NETWORK_CLI PREPEND "${CMAKE_SOURCE_DIR}/src/cli/" OUTPUT
 list(REMOVE_ITEM cli_light_sources ${cli_network_sources} "${CMAKE_SOURCE_DIR}/src/cli/front_end.cpp")
 set(texture_cli_light_deps texture_transfer_data texture_paint texture_report CLI11::CLI11)
 texture_record_layer(cli cli "${cli_light_sources}" "${texture_cli_light_deps}" FALSE)
-texture_record_layer(cli_nn cli "${cli_network_sources}" "texture_transfer;texture_pipeline" TRUE)
+texture_record_layer(cli_nn cli "${cli_network_sources}" "texture_transfer;texture_pipeline;texture_batch" TRUE)
 # The light commands are compiled once, as objects, into both binaries (static registration
 # survives linking objects).
 add_library(texture_cli_light OBJECT ${cli_light_sources})
 target_link_libraries(texture_cli_light PUBLIC ${texture_cli_light_deps} PRIVATE texture_warnings)
 add_executable(texture-nn ${cli_network_sources})
-target_link_libraries(texture-nn PRIVATE texture_cli_light texture_transfer texture_pipeline texture_warnings)
+target_link_libraries(texture-nn PRIVATE texture_cli_light texture_transfer texture_pipeline texture_batch texture_warnings)
 # `texture demo` finds the bundled example here (or beside an installed binary).
 target_compile_definitions(texture-nn PRIVATE TEXTURE_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 # The front end lists texture-nn's commands in its --help without running it: texture-nn
@@ -222,3 +224,5 @@ endif()
 if(TEXTURE_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()
+# The Blender add-on (texture_cpp.zip beside `texture`) and its tests: blender/CMakeLists.txt.
+add_subdirectory(blender)

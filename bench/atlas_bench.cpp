@@ -1,9 +1,9 @@
 // UV unwrap speed and quality on Debian's libcgal-demo meshes (issue 4). One benchmark per
-// mesh; counters report the atlas metrics (as uvcheck.py defines them) next to the time.
+// mesh; counters report the atlas metrics (as tests/tools/atlas_check.py defines them) next to the time.
 //   build-*/atlas_bench [--benchmark_filter=armadillo]
 // The meshes come from bench_main.h's cgal_mesh_path ($TEXTURE_CGAL_MESHES, else the
 // libcgal-demo tarball extracted once). With $TEXTURE_ATLAS_BENCH_OUT set, each unwrapped mesh
-// is also written there as NAME.obj, for /work/shared/tools/uvcheck.py (docs/ATLAS.md).
+// is also written there as NAME.obj, for tests/tools/atlas_check.py (docs/ATLAS.md).
 #include <benchmark/benchmark.h>
 
 #include "bench_main.h"

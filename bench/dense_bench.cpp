@@ -9,7 +9,7 @@
 // mark (/proc/self/clear_refs), so a number belongs to its stage (it includes
 // what the process already holds: the mesh).
 //   ./build/bench/dense_bench [--levels 0,1,2,3] [--stages
-//   load,unwrap,export,view] [--keep DIR]
+//   load,unwrap,export,view,fill] [--keep DIR]
 //                             [--mesh NAME]
 // --keep DIR keeps the generated files there (for timing the CLI on them,
 // docs/PERFORMANCE.md). Not a Google Benchmark: each stage runs once, the sizes
@@ -41,6 +41,7 @@
 #include "io/mesh_io.h"
 #include "io/obj_export.h"
 #include "paint/projection.h"
+#include "paint/surface_fill.h"
 #include "paint/texel_taps.h"
 #include "paint/trimap.h"
 #include "render/camera.h"
@@ -260,6 +261,23 @@ void run_level(const std::string& source, int level, const fs::path& dir, const 
     std::printf("  %-20s %8.3f s wall %8.3f s cpu  peak %6.0f MiB\n", (pass + " total").c_str(),
                 seconds_since(view_start), cpu_seconds() - view_cpu0, peak_rss_mib());
   }
+  if (!want("fill")) return;
+  // The atlas finishing after that one view (issue 28): everything the view did not paint --
+  // more than half the surface -- is filled from the surface around it, then padded.
+  std::vector<std::uint8_t> painted(static_cast<std::size_t>(n) * n, 0);
+  for (std::size_t i = 0; i < painted.size(); ++i) {
+    float l1 = 0.f;
+    for (int c = 0; c < 3; ++c) l1 += std::fabs(atlas.data[3 * i + c] - dc[c]);
+    painted[i] = l1 >= cfg.trimap.sentinel_l1;
+  }
+  SurfaceFillStats fill;
+  const double fill_cpu0 = cpu_seconds();
+  timed("fill + pad", [&] {
+    finish_atlas(mesh, atlas, painted, cfg.atlas.gutter, nullptr, &fill);
+    return fmt("%.0f texels filled, %.0f levels", fill.filled_texels, fill.levels);
+  });
+  std::printf("  %-20s %8.3f s wall (fill alone) %8.3f s cpu (fill + pad)\n", "fill", fill.seconds,
+              cpu_seconds() - fill_cpu0);
 }
 
 }  // namespace

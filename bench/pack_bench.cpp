@@ -2,7 +2,7 @@
 // `_uv.obj` / `_uv.glb` that `texture unwrap` or dense_bench --keep wrote), splits it into its UV
 // charts (faces joined through shared UV vertices), packs those charts again with
 // atlas::pack_charts and prints the packing's wall and CPU time, the chart count and the resulting
-// utilisation and overlap (atlas_stats.h, uvcheck.py's definitions). The charts keep their shapes
+// utilisation and overlap (atlas_stats.h, atlas_check.py's definitions). The charts keep their shapes
 // and relative sizes, so this times the packer on real dense-mesh charts without the segmentation
 // and LSCM work in front of it.
 //   ./build/bench/pack_bench MESH [--resolution 1024] [--gutter 4] [--repeat 1]

@@ -20,11 +20,14 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
   clang libclang-rt-14-dev  # libFuzzer targets
   libcgal-demo          # real meshes (data/meshes) for integration tests and benchmarks
-  python3 python3-numpy python3-pil  # ../shared/tools checkers
+  python3 python3-numpy python3-pil  # the checkers in tests/tools
   nodejs npm            # the Khronos glTF validator (npm package gltf-validator)
   libjs-three           # three.js r111 + OrbitControls, embedded into RUN/report.html (report/)
   libjs-chart.js        # Chart.js, the loss curve of `texture learn`'s report
   chromium              # headless browser test of the report page (tests/report/report_browser_test.cpp)
+  slurm-wlm munge       # a one-node Slurm for `texture batch submit`'s test (scripts/slurm/start.sh)
+  blender python3-pip   # the Blender add-on's tests (tests/blender/): Debian's Blender 3.4, and pip for PyPI's bpy
+  assimp-testmodels     # glTF files from other exporters (tests/io/mesh_files_elsewhere_test.cpp)
 )
 
 SUDO=""
@@ -55,5 +58,12 @@ if [ ! -f "$here/.tools/node_modules/gltf-validator/package.json" ]; then
   mkdir -p "$here/.tools"
   (cd "$here/.tools" && npm install --silent --no-audit --no-fund gltf-validator@2.0.0-dev.3.10 >/dev/null) ||
     echo "install-deps: warning: could not install gltf-validator; GLB validation tests will fail"
+fi
+# PyPI's bpy (the newest Blender as a Python module, for Debian's Python 3.11), into the source
+# tree's ignored tools folder: the Blender add-on's tests run in it and in Debian's blender.
+if [ ! -f "$here/.tools/bpy/bpy/__init__.py" ]; then
+  echo "install-deps: installing PyPI's bpy 5.0.1 into .tools/bpy (about 370 MB; tests/blender/)"
+  python3 -m pip install --quiet --no-warn-script-location --target "$here/.tools/bpy" bpy==5.0.1 ||
+    echo "install-deps: warning: could not install bpy; the blender_addon_bpy test will fail under CI"
 fi
 echo "install-deps: done"

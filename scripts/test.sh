@@ -6,5 +6,11 @@ here="$(cd "$(dirname "$0")/.." && pwd)"
 "$here/scripts/install-deps.sh"
 "$here/scripts/build.sh"
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-$(nproc)}"
+# A one-node Slurm for `texture batch submit`'s test (tests/cli/batch_slurm_test.cpp), stopped on exit.
+if slurm_env="$("$here/scripts/slurm/start.sh")"; then eval "$slurm_env"; trap '"$here/scripts/slurm/stop.sh"' EXIT; fi
 (cd "$here/build" && ctest --output-on-failure -j 2 --timeout 1200)
 if [ -x "$here/scripts/fuzz.sh" ]; then "$here/scripts/fuzz.sh" 30; fi
+# The build against pip's libtorch 2.x with the CUDA paths compiled (build-torch2/;
+# scripts/test-torch2.sh, a few GB of wheels). Not in CI yet: 4 fixture tolerances fail against
+# 2.16 (docs/GPU.md); TEXTURE_TEST_TORCH2=1 runs it.
+if [ "${TEXTURE_TEST_TORCH2:-}" = 1 ]; then "$here/scripts/test-torch2.sh"; fi

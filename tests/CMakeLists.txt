@@ -1,13 +1,13 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Test support: paths to the source tree, the shared fixtures and the built CLI.
+# Test support: paths to the source tree (fixtures, checkers) and the built CLI.
 add_library(texture_test_support STATIC support/test_support.cpp)
 target_include_directories(texture_test_support PUBLIC "${CMAKE_SOURCE_DIR}/src" "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(texture_test_support PUBLIC GTest::gtest texture_core)
-target_compile_definitions(texture_test_support PUBLIC
+# PRIVATE: absolute paths in every test's flags would defeat ccache across checkouts.
+target_compile_definitions(texture_test_support PRIVATE
   TEXTURE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  TEXTURE_SHARED_DIR="${TEXTURE_SHARED_DIR}"
   TEXTURE_BINARY_DIR="${CMAKE_BINARY_DIR}"
   TEXTURE_CLI="$<TARGET_FILE:texture>")
 
@@ -57,3 +57,10 @@ if(cli_test_sources)
   add_dependencies(texture_cli_tests texture)
   gtest_discover_tests(texture_cli_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS cli ENVIRONMENT "${TEXTURE_TEST_ENV}")
 endif()
+# batch (`texture batch`): manifest, claims, status; its CLI tests are in tests/cli.
+texture_tests(batch)
+
+# A clone with nothing beside it runs every test: no tracked file may point at the folder that
+# development machines keep beside the checkout (tests/tools/self_contained.sh).
+add_test(NAME self_contained COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/tools/self_contained.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(self_contained PROPERTIES LABELS self_contained SKIP_RETURN_CODE 77)

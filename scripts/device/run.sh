@@ -35,7 +35,7 @@ build="$root/build-cuda"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_PREFIX_PATH="$torch_cmake;$sys/usr;$multiarch/cmake" -DCMAKE_INCLUDE_PATH="$sys/usr/include" \
   -DCMAKE_LIBRARY_PATH="$multiarch" -DICU_ROOT="$sys/usr" -DZLIB_ROOT="$sys/usr" \
-  -DTEXTURE_BUILD_TESTS=OFF -DTEXTURE_BUILD_BENCH=OFF -DTEXTURE_SHARED_DIR="$root/.device" \
+  -DTEXTURE_BUILD_TESTS=OFF -DTEXTURE_BUILD_BENCH=OFF \
   >"$out/configure.log" 2>&1 || { tail -40 "$out/configure.log"; fail "configure failed"; }
 cmake --build "$build" -j "$(nproc)" >"$out/build.log" 2>&1 || { grep -m20 -B2 -A6 'error' "$out/build.log"; fail "build failed"; }
 tex=("$build/texture")
@@ -43,7 +43,7 @@ tex=("$build/texture")
 "${tex[@]}" --version
 echo "build done in $(($(date +%s) - t0)) s"
 
-ref="$root/.device/reference"
+ref="$root/tests/fixtures/reference"
 cmp() { python3 "$root/scripts/device/compare_case.py" "$@"; }
 step "fixtures on CUDA, fp32 (must pass) and fp16 (error measured)"
 fx="$out/fixtures"

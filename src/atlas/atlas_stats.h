@@ -1,4 +1,4 @@
-// Quality of a mesh's UV atlas, measured exactly as /work/shared/tools/uvcheck.py does (the
+// Quality of a mesh's UV atlas, measured exactly as tests/tools/atlas_check.py does (the
 // project's independent checker), so that `texture unwrap` reports the numbers it checks.
 #pragma once
 
@@ -14,7 +14,7 @@ namespace texture::atlas {
 // `seconds` is left at 0. Throws Error when the mesh has no UVs.
 UnwrapStats measure_atlas(const Mesh& mesh, int resolution);
 
-// Fraction of UV coordinates (used by some face) outside [0,1] (with uvcheck's 1e-6 slack).
+// Fraction of UV coordinates (used by some face) outside [0,1] (with atlas_check.py's 1e-6 slack).
 double uv_out_of_range(const Mesh& mesh);
 
 }  // namespace texture::atlas

@@ -20,7 +20,7 @@ struct ChartMesh {
 // coordinates (the caller then splits the chart).
 bool lscm_flatten(const ChartMesh& chart, std::vector<Eigen::Vector2d>* uv);
 
-// Distortion of a flattened chart, measured as uvcheck.py does for a whole atlas but with the
+// Distortion of a flattened chart, measured as atlas_check.py does for a whole atlas but with the
 // chart's own area normalisation (2D area scaled to the 3D area).
 struct ChartDistortion {
   double stretch_l2 = 0;  // Sander et al. 2001 area-weighted L2 stretch, 1 = isometric

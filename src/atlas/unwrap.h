@@ -3,7 +3,7 @@
 //   charts.h  -- segmentation into nearly developable charts (region growing on normals),
 //   lscm.h    -- per-chart conformal parameterisation (LSCM, Levy et al. 2002),
 //   pack.h    -- rotation to the minimum-area box and texel-accurate packing with a gutter.
-// atlas_stats.h measures the result the way /work/shared/tools/uvcheck.py does.
+// atlas_stats.h measures the result the way tests/tools/atlas_check.py does.
 #pragma once
 
 #include "core/method_config.h"

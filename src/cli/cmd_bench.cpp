@@ -19,10 +19,12 @@ void setup_bench(CLI::App& app) {
                   "unet (CFG batch 2, 64x64 latent, 77 tokens) | vae-encode | vae-decode | text-encoder | attention | "
                   "load | train-step (UNet forward + backward + AdamW, batch 1, fp32 master weights) | "
                   "depth-estimator (DPT-hybrid, one 384 px image; --model DIR: a DPT / SD2-depth folder) | "
-                  "saliency (U^2-Net at 320 px; tiny: U2NETP, --full-size: U2NET)")
+                  "saliency (U^2-Net at 320 px; tiny: U2NETP, --full-size: U2NET) | unet-deepcache (a DeepCache "
+                  "full pass and a cached step, branch 0) | tiny-vae-encode | tiny-vae-decode (TAESD; --model DIR: "
+                  "its folder)")
       ->required()
       ->check(CLI::IsMember({"unet", "vae-encode", "vae-decode", "text-encoder", "attention", "load", "train-step",
-                                      "depth-estimator", "saliency"}));
+                             "depth-estimator", "saliency", "unet-deepcache", "tiny-vae-encode", "tiny-vae-decode"}));
   cmd->add_option("--dtype", o->dtype, "fp32 | bf16 | fp16 | auto (bf16 on AVX-512 BF16 CPUs, fp16 on CUDA)")
       ->check(CLI::IsMember({"fp32", "bf16", "fp16", "auto"}));
   cmd->add_option("--device", o->device, "auto | cpu | cuda");

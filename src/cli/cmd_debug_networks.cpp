@@ -1,5 +1,5 @@
 // `texture debug run unet | vae-encode | vae-decode --model DIR --case CASE -o OUT`: runs one
-// network on a reference case file (inputs named as in ../shared/reference/README.md) and
+// network on a reference case file (inputs named as in tests/fixtures/reference/README.md) and
 // writes every expected output of that case under the same name, as F32, plus the
 // `intermediate.*` module outputs the case lists, for localising a mismatch.
 #include <CLI/CLI.hpp>

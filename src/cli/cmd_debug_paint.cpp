@@ -1,5 +1,5 @@
 // `texture debug run trimap|checkerboard|crop|depth-prep|project-back --case CASE -o OUT`:
-// the paint layer's reference cases (../shared/reference/texture). Each reads the inputs the
+// the paint layer's reference cases (tests/fixtures/reference/texture). Each reads the inputs the
 // fixture README names and writes every expected output under the same name (masks U8 0/1,
 // boxes I64, the rest F32), through paint/reference_case.h -- the functions the pipeline calls.
 #include <CLI/CLI.hpp>

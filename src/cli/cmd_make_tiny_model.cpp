@@ -8,6 +8,7 @@
 
 #include "cli/registry.h"
 #include "diffusion/runtime.h"
+#include "diffusion/tiny_autoencoder.h"
 #include "diffusion/tiny_model.h"
 #include "diffusion/tiny_vision_models.h"
 
@@ -27,13 +28,19 @@ void setup_make_tiny_model(CLI::App& app) {
                                  "Write a diffusers model folder (SD2 depth or inpainting layout) with random weights");
   cmd->add_option("--kind", args->kind,
                   "depth (5-channel UNet) or inpaint (9-channel UNet) pipelines; dpt-hybrid (SD2-depth's "
-                  "depth_estimator) or dpt (Intel/dpt-large layout) depth estimators; u2netp or u2net saliency")
-      ->check(CLI::IsMember({"depth", "inpaint", "dpt-hybrid", "dpt", "u2netp", "u2net"}));
+                  "depth_estimator) or dpt (Intel/dpt-large layout) depth estimators; u2netp or u2net saliency; "
+                  "taesd (the tiny autoencoder, madebyollin/taesd layout)")
+      ->check(CLI::IsMember({"depth", "inpaint", "dpt-hybrid", "dpt", "u2netp", "u2net", "taesd"}));
   cmd->add_option("OUT_DIR", args->out, "folder to write")->required();
   cmd->add_flag("--full-size", args->full_size, "the real SD2 sizes (about 2.6 GB of float16 weights) instead of tiny");
   cmd->add_option("--seed", args->seed, "random seed");
   cmd->callback([args] {
     diffusion::init_torch_runtime();
+    if (args->kind == "taesd") {
+      diffusion::make_random_tiny_autoencoder(args->out, args->full_size, args->seed);
+      std::printf("wrote %s (%s, %s)\n", args->out.c_str(), args->kind.c_str(), args->full_size ? "full size" : "tiny");
+      return;
+    }
     if (diffusion::is_vision_model_kind(args->kind)) {
       diffusion::make_random_vision_model(args->out, diffusion::parse_vision_model_kind(args->kind), args->full_size,
                                           args->seed);

@@ -29,6 +29,9 @@ void print_outcome(const PaintOutcome& outcome, const DiffusionViewGenerator& ge
   };
   std::fprintf(stderr, "paint: diffusion = UNet loop %.1f s + VAE %.1f s + text encoder %.1f s + tensors %.1f s\n",
                part("unet_loop"), part("vae"), part("text_encoder"), part("sampling_other"));
+  if (part("unet_cached") > 0)
+    std::fprintf(stderr, "paint: UNet loop = full passes %.1f s + DeepCache-cached passes %.1f s + the rest %.1f s\n",
+                 part("unet_full"), part("unet_cached"), part("unet_loop") - part("unet_full") - part("unet_cached"));
   if (const auto gpu = diffusion::cuda_peak_allocated_gb()) std::fprintf(stderr, "paint: peak GPU memory %.2f GB\n", *gpu);
   if (outcome.complete)
     std::printf("%s\n", (run_dir / "mesh.glb").string().c_str());

@@ -84,6 +84,8 @@ void run_project(const ProjectArgs& args) {
 
   std::size_t painted = 0;
   for (auto p : result.painted) painted += p != 0;
+  std::size_t filled = 0;  // coloured from the surface around them (paint/surface_fill.h)
+  for (auto f : result.filled) filled += f != 0;
   if (args.json) {
     nlohmann::json j;
     j["atlas"] = args.output;
@@ -91,6 +93,7 @@ void run_project(const ProjectArgs& args) {
     j["texture_size"] = n;
     j["unwrapped"] = unwrapped;
     j["painted_texels"] = painted;
+    j["filled_texels"] = filled;
     j["seconds"] = seconds;
     for (const auto& s : result.views)
       j["views"].push_back({{"azimuth", s.view.azimuth_deg},
@@ -109,8 +112,8 @@ void run_project(const ProjectArgs& args) {
     std::printf("view %g,%g,%g: %zu object pixels, %zu in the loss, loss %.3e (rgb) + %.3e (z), %s %d it, %.3f s\n",
                 s.view.azimuth_deg, s.view.polar_deg, s.view.radius, s.object_pixels, s.weighted_pixels, s.loss_rgb,
                 s.loss_meta, cfg.projection.solver.c_str(), s.iterations, s.seconds);
-  std::printf("wrote %s (%dx%d, %zu painted texels%s, %.2f s)\n", args.output.c_str(), n, n, painted,
-              unwrapped ? ", mesh unwrapped" : "", seconds);
+  std::printf("wrote %s (%dx%d, %zu painted texels, %zu filled from the surface around them%s, %.2f s)\n",
+              args.output.c_str(), n, n, painted, filled, unwrapped ? ", mesh unwrapped" : "", seconds);
 }
 
 void setup_project(CLI::App& app) {

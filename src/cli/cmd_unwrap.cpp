@@ -1,6 +1,6 @@
 // `texture unwrap MESH -o OUT.obj`: computes a UV atlas (atlas/unwrap.h) for a mesh without
 // UVs and writes the mesh with it as OBJ, printing the atlas quality (the metrics of
-// /work/shared/tools/uvcheck.py). A mesh's own UVs are kept unless --reunwrap.
+// tests/tools/atlas_check.py). A mesh's own UVs are kept unless --reunwrap.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>

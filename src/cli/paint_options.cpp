@@ -2,12 +2,14 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cstdio>
 #include <filesystem>
 #include <sstream>
 
 #include "cli/mesh_flags.h"
 #include "core/error.h"
 #include "core/file_util.h"
+#include "diffusion/model_folder.h"
 #include "image/image_io.h"
 #include "render/camera.h"
 
@@ -51,6 +53,17 @@ void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_out
   cmd.add_option("--turntable-frames", o.turntable_frames, "Frames of the turntable (0 = none)");
   cmd.add_flag("--no-view-images", o.no_view_images, "Do not write views/NN/*.png");
   cmd.add_flag("-q,--quiet", o.quiet, "No progress output");
+  cmd.add_option("--progress", o.progress,
+                 "text: a bar (a line every 5 s when not a terminal); json: one JSON object a line on stderr for "
+                 "front ends (docs/PAINTING.md)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"text", "json"}));
+  cmd.add_flag("--fast", o.fast,
+               "DeepCache every 3 steps, DPM-Solver++ 15 steps and the tiny VAE when there is one (--tiny-vae, or "
+               "madebyollin/taesd in the Hugging Face cache); same weights, not the paper's sampling");
+  cmd.add_option("--tiny-vae", o.tiny_vae,
+                 "Tiny autoencoder (TAESD, diffusers AutoencoderTiny folder or repo id) for every encode and decode "
+                 "(diffusion.vae tiny)");
   cmd.add_option("--stop-after", o.stop_after, "Stop after this many views (as if interrupted; for testing)");
 }
 
@@ -115,6 +128,16 @@ std::vector<ViewSpec> parse_view_list(const std::string& text) {
 
 MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* base) {
   MethodConfig c = !o.config_file.empty() ? load_method_config(o.config_file) : base ? *base : MethodConfig{};
+  if (o.fast) {  // first, so that --steps / --scheduler given with it still win
+    apply_fast_preset(c);
+    c.diffusion.vae = tiny_autoencoder_available(o.tiny_vae) ? "tiny" : "full";
+    if (c.diffusion.vae == "full")
+      std::fprintf(stderr,
+                   "note: --fast: no tiny autoencoder (give --tiny-vae DIR, or put %s in the Hugging Face "
+                   "cache): the full VAE encodes and decodes\n",
+                   diffusion::kTinyAutoencoderRepo);
+  }
+  if (!o.tiny_vae.empty()) c.diffusion.vae = "tiny";
   if (o.prompt) c.guide.prompt = *o.prompt;
   if (o.negative_prompt) c.guide.negative_prompt = *o.negative_prompt;
   if (o.mode) c.guide.mode = *o.mode;
@@ -144,6 +167,19 @@ MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* 
   if (t < 16 || t > 8192 || (t & (t - 1)) != 0) fail("--texture-size must be a power of two in [16, 8192]");
   if (c.camera.render_size < 32 || c.camera.render_size > 8192) fail("--render-size must be in [32, 8192]");
   return c;
+}
+
+bool tiny_autoencoder_available(const std::string& tiny_vae) {
+  if (!tiny_vae.empty()) {
+    diffusion::resolve_model_location(tiny_vae);  // a --tiny-vae that is not there is an error
+    return true;
+  }
+  try {
+    diffusion::resolve_model_location(diffusion::kTinyAutoencoderRepo);
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
 }
 
 PainterOptions painter_options(const PaintCliOptions& o, const MethodConfig& config) {
@@ -179,11 +215,12 @@ PaintJob paint_job(const PaintCliOptions& o, const RunFolder& run) {
   job.turntable_frames = o.turntable_frames;
   job.save_view_images = !o.no_view_images;
   job.quiet = o.quiet;
+  job.progress_json = o.progress == "json";
   return job;
 }
 
 DiffusionModelPaths diffusion_model_paths(const PaintCliOptions& o) {
-  return DiffusionModelPaths{o.depth_model, o.inpaint_model, o.concept_dir};
+  return DiffusionModelPaths{o.depth_model, o.inpaint_model, o.concept_dir, o.tiny_vae};
 }
 
 }  // namespace texture::cli

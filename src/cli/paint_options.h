@@ -32,7 +32,10 @@ struct PaintCliOptions {
   bool unwrap = false;
   bool no_view_images = false;
   bool quiet = false;
+  std::string progress = "text";      // --progress text | json
   bool allow_external_files = false;  // --allow-external-files (glTF URIs outside its folder)
+  bool fast = false;                  // --fast: core/method_config.h apply_fast_preset + the tiny VAE if found
+  std::string tiny_vae;               // --tiny-vae DIR (sets diffusion.vae tiny)
   int stop_after = -1;
   int turntable_frames = 8;
   // Config overrides (set only when given).
@@ -49,6 +52,8 @@ MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* 
 // "white", "#RRGGBB", "R,G,B" (0-1 or 0-255) -> colour; anything else is an image path.
 bool parse_color(const std::string& text, std::array<float, 3>& rgb);
 std::vector<ViewSpec> parse_view_list(const std::string& text);
+// --tiny-vae DIR exists (else an Error), or without it madebyollin/taesd is in the HF cache.
+bool tiny_autoencoder_available(const std::string& tiny_vae);
 PainterOptions painter_options(const PaintCliOptions& o, const MethodConfig& config);
 // The models the generator loads: --depth-model, --inpaint-model and --concept.
 DiffusionModelPaths diffusion_model_paths(const PaintCliOptions& o);

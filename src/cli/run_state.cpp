@@ -8,6 +8,7 @@
 
 #include "core/content_hash.h"
 #include "core/error.h"
+#include "diffusion/model_folder.h"
 #include "diffusion/model_identity.h"
 #include "pipeline/run_dir.h"
 
@@ -44,7 +45,7 @@ std::string background_record(const std::string& background) {
 
 const char* const kConfigFlags[] = {"config",    "prompt", "negative-prompt", "mode",     "dtype",        "solver",
                                     "scheduler", "seed",   "steps",           "guidance", "texture-size", "render-size",
-                                    "views"};
+                                    "views",     "fast",   "tiny-vae"};
 
 // The first leaf where two JSON values differ, as "section.key".
 std::string first_difference(const json& a, const json& b, const std::string& prefix = "") {
@@ -156,6 +157,7 @@ RunPlan plan_resume(PaintCliOptions& o, const GivenFlags& given, const std::stri
   o.mesh = r.file(o.mesh, given.count("mesh") != 0, m.mesh, m.mesh_hash, "mesh");
   o.depth_model = r.model(o.depth_model, "depth-model", m.depth_model);
   o.inpaint_model = r.model(o.inpaint_model, "inpaint-model", m.inpaint_model);
+  o.tiny_vae = r.model(o.tiny_vae, "tiny-vae", m.tiny_vae);
   if (r.has("concept") && absolute(o.concept_dir) != m.concept_dir)
     r.conflict("--concept " + o.concept_dir + " is not the run's concept '" + m.concept_dir + "'");
   o.concept_dir = m.concept_dir;
@@ -292,6 +294,9 @@ RunPlan plan_run(PaintCliOptions& o, const GivenFlags& given, const std::vector<
   m.mesh_hash = file_content_hash(o.mesh);
   m.depth_model = record_of(diffusion::identify_model(o.depth_model));
   if (!o.inpaint_model.empty()) m.inpaint_model = record_of(diffusion::identify_model(o.inpaint_model));
+  if (plan.run.config.diffusion.vae == "tiny")
+    m.tiny_vae = record_of(
+        diffusion::identify_model(o.tiny_vae.empty() ? std::string(diffusion::kTinyAutoencoderRepo) : o.tiny_vae));
   m.concept_dir = o.concept_dir.empty() ? "" : absolute(o.concept_dir);
   m.options = {
       o.up, o.unwrap, background_record(o.background), o.turntable_frames, !o.no_view_images, o.allow_external_files};

@@ -17,6 +17,7 @@ extern "C" void on_sigint(int) {
 
 void install_interrupt_handler() { std::signal(SIGINT, on_sigint); }
 bool interrupt_requested() { return g_interrupted.load(); }
+void request_interrupt() { g_interrupted = true; }
 void clear_interrupt() { g_interrupted = false; }
 
 }  // namespace texture

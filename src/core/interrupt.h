@@ -6,6 +6,8 @@ namespace texture {
 
 void install_interrupt_handler();
 bool interrupt_requested();
+// The same as the first SIGINT (async-signal-safe: batch workers call it on SIGTERM / SIGUSR1).
+void request_interrupt();
 void clear_interrupt();  // tests only
 
 }  // namespace texture

@@ -162,6 +162,16 @@ void visit(CoverageConfig& c, Visit&& f) {
   f("refine_rings", c.refine_rings);
   f("refine_min_improvement", c.refine_min_improvement);
   f("selection_render_size", c.selection_render_size);
+  f("enclosure_directions", c.enclosure_directions);
+  f("enclosure_distances", c.enclosure_distances);
+  f("enclosure_render_size", c.enclosure_render_size);
+}
+
+template <typename Visit>
+void visit(DiffusionConfig& c, Visit&& f) {
+  f("cache_interval", c.cache_interval);
+  f("cache_branch", c.cache_branch);
+  f("vae", c.vae);
 }
 
 template <typename Section>
@@ -205,11 +215,13 @@ void to_json(nlohmann::json& j, const MethodConfig& c) {
                      {"atlas", section_to_json(c.atlas)}};
   j["transfer"] = section_to_json(c.transfer);
   j["coverage"] = section_to_json(c.coverage);
+  j["diffusion"] = section_to_json(c.diffusion);
 }
 
 void from_json(const nlohmann::json& j, MethodConfig& c) {
   if (!j.is_object()) fail("config: the top level must be an object");
-  static const char* sections[] = {"geometry", "camera", "trimap", "crop", "guide", "projection", "atlas", "transfer", "coverage"};
+  static const char* sections[] = {"geometry",   "camera", "trimap",   "crop",     "guide",
+                                   "projection", "atlas",  "transfer", "coverage", "diffusion"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool known = false;
     for (const char* s : sections) known = known || it.key() == s;
@@ -224,6 +236,20 @@ void from_json(const nlohmann::json& j, MethodConfig& c) {
   section_from_json(j, "atlas", c.atlas);
   section_from_json(j, "transfer", c.transfer);
   section_from_json(j, "coverage", c.coverage);
+  section_from_json(j, "diffusion", c.diffusion);
+  if (c.diffusion.cache_interval < 1)
+    fail("config: diffusion.cache_interval must be >= 1 (1 = off), got " + std::to_string(c.diffusion.cache_interval));
+  if (c.diffusion.cache_branch < 0)
+    fail("config: diffusion.cache_branch must be >= 0, got " + std::to_string(c.diffusion.cache_branch));
+  if (c.diffusion.vae != "full" && c.diffusion.vae != "tiny")
+    fail("config: diffusion.vae must be full or tiny, got '" + c.diffusion.vae + "'");
+}
+
+void apply_fast_preset(MethodConfig& c) {
+  c.diffusion.cache_interval = 3;
+  c.diffusion.cache_branch = 0;
+  c.guide.scheduler = "dpmsolver++";
+  c.guide.num_inference_steps = 15;
 }
 
 MethodConfig load_method_config(const std::string& path) {

@@ -1,4 +1,4 @@
-// Every number of the method (docs: ../shared/docs/METHOD.md), in one place, with the paper's
+// Every number of the method (docs/METHOD.md), in one place, with the paper's
 // / reference code's names. Defaults are the reference defaults unless a field says otherwise;
 // deliberate departures keep the reference behaviour selectable through the same key
 // (see docs/REFERENCE_PARITY.md). Serialised to/from JSON for `--config` and for the
@@ -166,6 +166,22 @@ struct CoverageConfig {
   int refine_rings = 3;            // compass search around the chosen candidate: rings of 6 (0 = off) ...
   float refine_min_improvement = 0.2f;  // ... moving when a probe sees this much more unseen area
   int selection_render_size = 128;  // render size of the candidate views' visibility
+  // The enclosed surface (render/enclosure.h, issue 28): what no camera outside the bounding
+  // sphere sees. Coverage fractions and auto's targets are of the rest, the visible surface.
+  int enclosure_directions = 128;                     // Fibonacci eye directions (0 = off) ...
+  std::vector<float> enclosure_distances = {1.1f, 2.5f};  // ... at these multiples of the sphere's radius
+  int enclosure_render_size = 256;                    // render size of each outside camera
+};
+
+// Speed-ups with the same weights (issue 23, not in the paper; `texture paint --fast`).
+// DeepCache (Ma et al., CVPR 2024): a full UNet pass every cache_interval steps, the cached
+// steps run only the shallow branch cache_branch (the authors' cache_branch_id: up block
+// cache_branch / 3 from the top, layer cache_branch % 3; diffusion/deep_cache.h). vae: "full"
+// (the SD VAE) or "tiny" (TAESD, madebyollin/taesd, for every encode and decode).
+struct DiffusionConfig {
+  int cache_interval = 1;    // 1 = off (the paper's method)
+  int cache_branch = 0;      // the authors' default
+  std::string vae = "full";  // full | tiny
 };
 
 struct MethodConfig {
@@ -178,7 +194,14 @@ struct MethodConfig {
   AtlasConfig atlas;
   TransferConfig transfer;
   CoverageConfig coverage;
+  DiffusionConfig diffusion;
 };
+
+// `texture paint --fast` (issue 23): DeepCache every 3 steps and DPM-Solver++ with 15 steps
+// (DeepCache's and DPM-Solver++'s published operating points: 2.3x at N = 3 for SD 2.1; high
+// quality in 15-20 steps; caching is not combined with fewer than ~15 steps). The tiny
+// autoencoder is chosen by the caller (only when one is on the machine).
+void apply_fast_preset(MethodConfig& c);
 
 void to_json(nlohmann::json& j, const MethodConfig& c);
 // Missing keys keep their defaults; unknown keys are an error (a typo must not be ignored).

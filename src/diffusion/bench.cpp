@@ -20,8 +20,10 @@
 #include "diffusion/attention.h"
 #include "diffusion/autocast_kernels.h"
 #include "diffusion/clip_text.h"
+#include "diffusion/deep_cache.h"
 #include "diffusion/runtime.h"
 #include "diffusion/photo_networks.h"
+#include "diffusion/tiny_autoencoder.h"
 #include "diffusion/tiny_model.h"
 #include "diffusion/torch_compat.h"
 #include "diffusion/tiny_vision_models.h"
@@ -110,12 +112,9 @@ BenchReport run_bench(const BenchOptions& o) {
   const std::string dir = o.model_dirs.empty() ? std::string() : o.model_dirs.front();
   auto t_setup = clock_type::now();
 
-  if (o.what == "unet") {
-    UNet2DConditionModel unet{nullptr};
-    if (!dir.empty())
-      unet = load_unet(dir + "/unet", dtype, device);
-    else
-      unet = random_unet(random_unet_config(ModelKind::Depth, o.full_size), dtype, 0);
+  if (o.what == "unet" || o.what == "unet-deepcache") {
+    UNet2DConditionModel unet = dir.empty() ? random_unet(random_unet_config(ModelKind::Depth, o.full_size), dtype, 0)
+                                            : load_unet(dir + "/unet", dtype, device);
     if (!device.is_cpu()) unet->to(device);
     r.setup_s = seconds_since(t_setup);
     note_model(r, *unet);
@@ -124,8 +123,44 @@ BenchReport run_bench(const BenchOptions& o) {
     auto sample = at::randn({2, c.in_channels, L, L}, at::TensorOptions().dtype(at::kFloat)).to(opts);
     auto ehs = at::randn({2, 77, c.cross_attention_dim}, at::TensorOptions().dtype(at::kFloat)).to(opts);
     auto t = at::full({1}, 500, at::TensorOptions().dtype(at::kLong));
-    r.rows.push_back(time_calls("unet " + tag + " B2 " + std::to_string(L) + "x" + std::to_string(L) + " seq77", o,
-                                [&] { unet->forward(sample, t, ehs); }));
+    const std::string shape = " B2 " + std::to_string(L) + "x" + std::to_string(L) + " seq77";
+    if (o.what == "unet") {
+      r.rows.push_back(time_calls("unet " + tag + shape, o, [&] { unet->forward(sample, t, ehs); }));
+    } else {
+      // DeepCache (diffusion/deep_cache.h) with `texture paint --fast`'s branch 0: a full pass
+      // that fills the cache, and a cached step (the shallow branch only), same inputs.
+      const CacheBranch branch{};
+      DeepCacheFeatures features;
+      r.rows.push_back(time_calls("unet " + tag + shape + " DeepCache full pass", o,
+                                  [&] { unet->forward_deep_cache(sample, t, ehs, branch, features, true); }));
+      r.rows.push_back(time_calls("unet " + tag + shape + " DeepCache cached step (branch 0)", o,
+                                  [&] { unet->forward_deep_cache(sample, t, ehs, branch, features, false); }));
+    }
+  } else if (o.what == "tiny-vae-encode" || o.what == "tiny-vae-decode") {
+    // TAESD (diffusion/tiny_autoencoder.h): random weights of its real sizes with --full-size.
+    TinyAutoencoder taesd{nullptr};
+    if (!dir.empty()) {
+      taesd = load_tiny_autoencoder(dir, dtype, device);
+    } else {
+      taesd = TinyAutoencoder(random_tiny_autoencoder_config(o.full_size), LayerAlloc{dtype});
+      init_random_weights(*taesd, 0);
+      finish_random_init(*taesd, 0);
+    }
+    if (!device.is_cpu()) taesd->to(device);
+    taesd->eval();
+    r.setup_s = seconds_since(t_setup);
+    note_model(r, *taesd);
+    const auto f = taesd->downsample_factor();
+    const auto L = o.latent_size;
+    if (o.what == "tiny-vae-encode") {
+      auto x = (at::rand({1, 3, L * f, L * f}) * 2 - 1).to(opts);
+      r.rows.push_back(time_calls("tiny-vae-encode " + tag + " " + std::to_string(L * f) + "x" + std::to_string(L * f),
+                                  o, [&] { taesd->encode(x); }));
+    } else {
+      auto z = at::randn({1, taesd->config().latent_channels, L, L}).to(opts);
+      r.rows.push_back(time_calls("tiny-vae-decode " + tag + " latent " + std::to_string(L) + "x" + std::to_string(L),
+                                  o, [&] { taesd->decode(z); }));
+    }
   } else if (o.what == "train-step") {
     // One step of texture-transfer training (transfer/trainer.h) minus the frozen parts:
     // UNet forward + backward at batch 1 with float32 master weights (dtype bf16 / fp16 =
@@ -285,7 +320,8 @@ BenchReport run_bench(const BenchOptions& o) {
     r.rows.push_back(row);
   } else {
     fail("bench: unknown benchmark " + o.what +
-         " (expected unet, vae-encode, vae-decode, text-encoder, attention, load or train-step)");
+         " (expected unet, unet-deepcache, vae-encode, vae-decode, tiny-vae-encode, tiny-vae-decode, text-encoder, "
+         "attention, load or train-step)");
   }
   r.peak_rss_gb = peak_rss_gb();
   r.peak_gpu_gb = cuda_peak_allocated_gb();

@@ -178,23 +178,23 @@ Concept load_concept(const std::string& dir) {
   return c;
 }
 
-void apply_concept_tokens(const Concept& concept, ClipTokenizer& tokenizer, CLIPTextModelImpl& text_encoder) {
-  const std::string embeds_path = concept.dir + "/" + kEmbedsName;
+void apply_concept_tokens(const Concept& learned, ClipTokenizer& tokenizer, CLIPTextModelImpl& text_encoder) {
+  const std::string embeds_path = learned.dir + "/" + kEmbedsName;
   const auto hidden = text_encoder.token_embedding().size(1);
-  if (hidden != concept.manifest.hidden_size)
-    fail_file(embeds_path, "embeddings have " + std::to_string(concept.manifest.hidden_size) +
+  if (hidden != learned.manifest.hidden_size)
+    fail_file(embeds_path, "embeddings have " + std::to_string(learned.manifest.hidden_size) +
                                " values, the text encoder's hidden size is " + std::to_string(hidden) +
                                " (a concept learnt on another model)");
   std::vector<at::Tensor> rows;
-  for (std::size_t i = 0; i < concept.manifest.tokens.size(); ++i) {
-    const auto& tok = concept.manifest.tokens[i].token;
+  for (std::size_t i = 0; i < learned.manifest.tokens.size(); ++i) {
+    const auto& tok = learned.manifest.tokens[i].token;
     const auto expected = text_encoder.token_embedding().size(0) + static_cast<std::int64_t>(rows.size());
     if (static_cast<std::int64_t>(tokenizer.vocab_size()) != expected)
       fail_file(embeds_path, "token '" + tok + "': the tokenizer has " + std::to_string(tokenizer.vocab_size()) +
                                  " tokens but the text encoder " + std::to_string(expected) + " rows");
     const auto id = tokenizer.add_token(tok);
     if (id != expected) fail_file(embeds_path, "token '" + tok + "' is already known to the tokenizer");
-    rows.push_back(concept.embeddings[i]);
+    rows.push_back(learned.embeddings[i]);
   }
   text_encoder.add_token_rows(at::stack(rows));
 }

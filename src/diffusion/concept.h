@@ -83,7 +83,7 @@ Concept load_concept(const std::string& dir);
 // token ids must continue the encoder's table (tokenizer vocabulary == table rows, as a
 // stock SD2 folder has); a hidden-size mismatch or a token the tokenizer already has is an
 // Error naming the concept's files.
-void apply_concept_tokens(const Concept& concept, ClipTokenizer& tokenizer, CLIPTextModelImpl& text_encoder);
+void apply_concept_tokens(const Concept& learned, ClipTokenizer& tokenizer, CLIPTextModelImpl& text_encoder);
 
 // Writes a concept folder: everything goes into DIR.tmp-PID first (`extra`, if given, adds
 // more files there, e.g. the trainer state), then replaces DIR, so a reader or a crash never

@@ -36,8 +36,12 @@ at::Tensor run_guided_loop(Scheduler& scheduler, const std::vector<std::int64_t>
     if (x.size(1) != call.unet->config().in_channels)
       fail("sampling loop: the UNet takes " + std::to_string(call.unet->config().in_channels) + " channels, got " +
            std::to_string(x.size(1)));
-    const at::Tensor eps = call.unet->forward(x.to(device, dtype), timestep_tensor(t, device), prompt_embeds.to(device, dtype))
-                               .to(latents.device(), at::kFloat);
+    const at::Tensor tt = timestep_tensor(t, device);
+    const at::Tensor eps =
+        (hooks.feature_cache
+             ? hooks.feature_cache->forward(*call.unet, x.to(device, dtype), t, tt, prompt_embeds.to(device, dtype))
+             : call.unet->forward(x.to(device, dtype), tt, prompt_embeds.to(device, dtype)))
+            .to(latents.device(), at::kFloat);
     const auto halves = eps.chunk(2);
     const at::Tensor guided = halves[0] + guidance_scale * (halves[1] - halves[0]);
     latents = scheduler.step(guided, t, latents);

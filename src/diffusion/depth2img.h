@@ -1,5 +1,5 @@
 // The depth-conditioned img2img sampling loop of diffusers' StableDiffusionDepth2ImgPipeline
-// (0.25), step for step as ../shared/reference/README.md "pipeline_depth2img" lists it, built
+// (0.25), step for step as tests/fixtures/reference/README.md "pipeline_depth2img" lists it, built
 // on a generic classifier-free-guidance loop whose hooks the painting pipeline uses: a
 // per-step callback that may replace the latents (TEXTure's blending) and a per-step choice
 // of UNet and conditioning channels (depth or inpainting).
@@ -14,6 +14,7 @@
 #include <ATen/Tensor.h>
 
 #include "diffusion/clip_text.h"
+#include "diffusion/deep_cache.h"
 #include "diffusion/schedulers.h"
 #include "diffusion/tokenizer.h"
 #include "diffusion/unet.h"
@@ -41,6 +42,8 @@ struct SamplingHooks {
   std::function<void(std::int64_t i, std::int64_t t, const at::Tensor& unet_out, const at::Tensor& guided,
                      const at::Tensor& latents_after)>
       after_step;
+  // DeepCache (diffusion/deep_cache.h): when set, each network call goes through it. Optional.
+  FeatureCache* feature_cache = nullptr;
 };
 
 // For each t of `timesteps` (i = 0, 1, ...): latents = before_unet(i, t, latents);

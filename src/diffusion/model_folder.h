@@ -13,6 +13,10 @@
 
 namespace texture::diffusion {
 
+// The tiny autoencoder TAESD (diffusers AutoencoderTiny layout: config.json and weights at the
+// repository's root), looked up like the pipelines when diffusion.vae is "tiny".
+inline constexpr const char* kTinyAutoencoderRepo = "madebyollin/taesd";
+
 // The Hugging Face hub cache folder (it need not exist).
 std::string hf_hub_cache_dir();
 

@@ -98,7 +98,9 @@ std::optional<double> cuda_peak_allocated_gb() {
   if (!torch::cuda::is_available()) return std::nullopt;
   namespace alloc = c10::cuda::CUDACachingAllocator;
   const auto stats = alloc::getDeviceStats(c10::cuda::current_device());
-  const auto aggregate = static_cast<std::size_t>(alloc::StatType::AGGREGATE);
+  // StatType::AGGREGATE, which moved from c10::cuda::CUDACachingAllocator to c10::CachingAllocator
+  // in libtorch 2.x; it is index 0 in every version.
+  constexpr std::size_t aggregate = 0;
   return double(stats.allocated_bytes[aggregate].peak) / 1e9;
 #else
   return std::nullopt;

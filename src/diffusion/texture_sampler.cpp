@@ -42,6 +42,7 @@ TextureSamplerOptions TextureSamplerOptions::from_config(const GuideConfig& g, b
   o.inpaint_last_iter = g.inpaint_last_iter;
   o.check_mask_fraction = strength_from_float(g.checkerboard_fraction);
   o.blend = g.mode != "naive";
+  // cache_interval / cache_branch come from MethodConfig::diffusion (set by the caller).
   if (g.mode == "naive" || g.mode == "keep") o.use_inpaint = false;
   return o;
 }
@@ -49,9 +50,10 @@ TextureSamplerOptions TextureSamplerOptions::from_config(const GuideConfig& g, b
 TextureSamplerResult texture_img2img_step(const TextureSamplerModels& m, Scheduler& scheduler,
                                           const TextureSamplerInputs& in, const TextureSamplerOptions& o,
                                           const std::function<void(int, int)>& on_step, bool keep_intermediates) {
-  if (!m.depth_unet || !m.vae) fail("texture sampler: the depth UNet and the VAE are required");
+  if (!m.depth_unet || (!m.vae && !m.tiny_vae)) fail("texture sampler: the depth UNet and a VAE are required");
   if (o.use_inpaint && !m.inpaint_unet) fail("texture sampler: inpainting iterations need the inpainting UNet");
-  const auto lc = m.vae->config().latent_channels;
+  const auto lc = m.tiny_vae ? m.tiny_vae->config().latent_channels : m.vae->config().latent_channels;
+  const auto vae_factor = m.tiny_vae ? m.tiny_vae->downsample_factor() : m.vae->downsample_factor();
   if (m.depth_unet->config().in_channels != lc + 1)
     fail("texture sampler: the depth UNet takes " + std::to_string(m.depth_unet->config().in_channels) +
          " channels, expected " + std::to_string(lc + 1) + " (latents + depth)");
@@ -59,9 +61,9 @@ TextureSamplerResult texture_img2img_step(const TextureSamplerModels& m, Schedul
     fail("texture sampler: the inpainting UNet takes " + std::to_string(m.inpaint_unet->config().in_channels) +
          " channels, expected " + std::to_string(2 * lc + 1));
   const auto L = in.latent_size, S = in.image_size;
-  if (L <= 0 || S <= 0 || S != L * m.vae->downsample_factor())
+  if (L <= 0 || S <= 0 || S != L * vae_factor)
     fail("texture sampler: image size " + std::to_string(S) + " must be latent size " + std::to_string(L) +
-         " times the VAE factor " + std::to_string(m.vae->downsample_factor()));
+         " times the VAE factor " + std::to_string(vae_factor));
   require_4d(in.image, 3, "image");
   if (in.depth_latent.defined()) {
     if (in.depth_latent.dim() != 4 || in.depth_latent.size(0) != 1 || in.depth_latent.size(1) != 1 ||
@@ -89,14 +91,19 @@ TextureSamplerResult texture_img2img_step(const TextureSamplerModels& m, Schedul
   // The crop at the VAE size, encoded with the given posterior draw: the blend target.
   const at::Tensor image_s = at::upsample_bilinear2d(in.image.to(at::kFloat), {S, S}, /*align_corners=*/false);
   std::map<std::string, at::Tensor> enc;
+  auto encode = [&](const at::Tensor& image01, const at::Tensor& posterior_noise,
+                    std::map<std::string, at::Tensor>* record) {
+    return m.tiny_vae ? encode_tiny_latents(*m.tiny_vae, image01, record)
+                      : encode_image_latents(*m.vae, image01, posterior_noise, record);
+  };
   auto vae_start = SteadyClock::now();
-  const at::Tensor gt_latents = encode_image_latents(*m.vae, image_s, in.posterior_noise, &enc);
+  const at::Tensor gt_latents = encode(image_s, in.posterior_noise, &enc);
   at::Tensor masked_latents;
   if (o.use_inpaint) {
     const at::Tensor mask_s = nearest(in.update_mask, S);
     const at::Tensor masked = image_s * (mask_s < 0.5) + 0.5 * (mask_s >= 0.5);
     std::map<std::string, at::Tensor> menc;
-    masked_latents = encode_image_latents(*m.vae, masked, in.masked_posterior_noise, &menc);
+    masked_latents = encode(masked, in.masked_posterior_noise, &menc);
     if (keep_intermediates) {
       inter["masked_image_pm1"] = menc["image_pm1"];
       inter["masked_latents"] = masked_latents;
@@ -119,7 +126,9 @@ TextureSamplerResult texture_img2img_step(const TextureSamplerModels& m, Schedul
     return o.use_inpaint && i >= o.inpaint_first_iter && i <= o.inpaint_last_iter;
   };
   std::vector<at::Tensor> step_latents;
+  FeatureCache feature_cache(o.cache_interval, o.cache_branch, scheduler);
   SamplingHooks hooks;
+  hooks.feature_cache = &feature_cache;  // interval 1: plain forward() calls, timed
   hooks.before_unet = [&](std::int64_t i, std::int64_t t, const at::Tensor& latents) {
     out.trace.timesteps.push_back(t);
     out.trace.unet.push_back(is_inpaint_iter(i) ? 1 : 0);
@@ -140,6 +149,7 @@ TextureSamplerResult texture_img2img_step(const TextureSamplerModels& m, Schedul
   };
   hooks.after_step = [&](std::int64_t i, std::int64_t, const at::Tensor&, const at::Tensor&, const at::Tensor& lat) {
     if (keep_intermediates) step_latents.push_back(lat);
+    out.trace.full_pass.push_back(feature_cache.last_was_full() ? 1 : 0);
     if (on_step) on_step(static_cast<int>(i), static_cast<int>(n));
   };
   const auto loop_start = SteadyClock::now();
@@ -147,13 +157,22 @@ TextureSamplerResult texture_img2img_step(const TextureSamplerModels& m, Schedul
                                 o.guidance_scale, hooks);
 
   out.denoise_seconds = seconds_since(loop_start);
+  out.full_unet_passes = feature_cache.full_passes();
+  out.cached_unet_passes = feature_cache.cached_passes();
+  out.full_unet_seconds = feature_cache.full_seconds();
+  out.cached_unet_seconds = feature_cache.cached_seconds();
 
   // decode_latents: the reference multiplies by 1 / 0.18215 (not a division).
   vae_start = SteadyClock::now();
-  const auto& p = m.vae->parameters();
-  const auto dtype = p.empty() ? at::kFloat : p.front().scalar_type();
-  const auto device = p.empty() ? at::Device(at::kCPU) : p.front().device();
-  out.decoded = m.vae->decode((out.latents * (1.0 / m.vae->scaling_factor())).to(device, dtype)).to(at::kCPU, at::kFloat);
+  if (m.tiny_vae) {
+    out.decoded = decode_tiny_latents(*m.tiny_vae, out.latents);
+  } else {
+    const auto& p = m.vae->parameters();
+    const auto dtype = p.empty() ? at::kFloat : p.front().scalar_type();
+    const auto device = p.empty() ? at::Device(at::kCPU) : p.front().device();
+    out.decoded =
+        m.vae->decode((out.latents * (1.0 / m.vae->scaling_factor())).to(device, dtype)).to(at::kCPU, at::kFloat);
+  }
   out.target_rgb = (out.decoded / 2 + 0.5).clamp(0, 1);
   out.vae_seconds += seconds_since(vae_start);
   if (keep_intermediates) {

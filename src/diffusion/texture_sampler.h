@@ -22,6 +22,7 @@
 
 #include "core/method_config.h"
 #include "diffusion/schedulers.h"
+#include "diffusion/tiny_autoencoder.h"
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
 
@@ -31,6 +32,9 @@ struct TextureSamplerModels {
   UNet2DConditionModelImpl* depth_unet = nullptr;    // latent + 1 channels
   UNet2DConditionModelImpl* inpaint_unet = nullptr;  // 2 * latent + 1 channels; needed only with use_inpaint
   AutoencoderKLImpl* vae = nullptr;
+  // The tiny autoencoder (TAESD): when set, every encode and decode uses it instead of `vae`
+  // (which may then be null); its encoding is deterministic, the posterior draws are unused.
+  TinyAutoencoderImpl* tiny_vae = nullptr;
 };
 
 struct TextureSamplerInputs {
@@ -63,6 +67,9 @@ struct TextureSamplerOptions {
   std::int64_t inpaint_last_iter = 19;
   double check_mask_fraction = 0.5;
   bool blend = true;  // false: ablation "naive" (no re-imposed keep regions)
+  // DeepCache (diffusion/deep_cache.h; MethodConfig::diffusion): 1 = every step a full pass.
+  int cache_interval = 1;
+  int cache_branch = 0;
 
   // From MethodConfig::guide; `later_view` = paint step > 1 (the first view never inpaints).
   static TextureSamplerOptions from_config(const GuideConfig& guide, bool later_view);
@@ -73,6 +80,7 @@ struct TextureSamplerTrace {
   std::vector<std::int64_t> unet;   // 0 depth UNet, 1 inpainting UNet
   std::vector<std::int64_t> blend;  // 1 if the keep regions were blended before the call
   std::vector<std::int64_t> mask;   // 0 none, 1 update mask, 2 check mask
+  std::vector<std::int64_t> full_pass;  // 1 a full UNet pass, 0 a cached (DeepCache) one
 };
 
 struct TextureSamplerResult {
@@ -81,6 +89,9 @@ struct TextureSamplerResult {
   // Wall seconds in the VAE (the encodes and the decode) and in the guided loop (the UNet
   // calls, blending and scheduler steps): the split that docs/PERFORMANCE.md reports.
   double vae_seconds = 0, denoise_seconds = 0;
+  // Of denoise_seconds: the UNet calls, full and cached passes (DeepCache off: all full).
+  double full_unet_seconds = 0, cached_unet_seconds = 0;
+  std::int64_t full_unet_passes = 0, cached_unet_passes = 0;
   // depth_latent, update_mask_latent, check_mask_latent, image_pm1, gt_latents,
   // masked_image_pm1, masked_latents, step_latents [K, 1, 4, l, l] (with keep_intermediates).
   std::map<std::string, at::Tensor> intermediates;

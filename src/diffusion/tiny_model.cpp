@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "diffusion/tiny_vision_models.h"
 #include "diffusion/weights.h"
 
 namespace texture::diffusion {
@@ -20,7 +21,8 @@ bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-// Fixture-style perturbation on top of init_random_weights, and the tables it does not know.
+}  // namespace
+
 void finish_random_init(torch::nn::Module& m, std::uint64_t seed) {
   torch::NoGradGuard no_grad;
   auto gen = at::make_generator<at::CPUGeneratorImpl>(seed ^ 0x9e3779b97f4a7c15ull);
@@ -43,6 +45,8 @@ void finish_random_init(torch::nn::Module& m, std::uint64_t seed) {
   for (auto& p : m.parameters(true))
     if (!at::isfinite(p).all().item<bool>()) fail("random model: a parameter was left uninitialised");
 }
+
+namespace {
 
 // GPT-2 / CLIP bytes_to_unicode: printable Latin-1 bytes map to themselves, the others to
 // U+0100 upwards, in this order.
@@ -239,6 +243,14 @@ void make_random_model(const std::string& out_dir, const MakeModelOptions& o) {
     write_json(root / "unet" / "config.json", c.to_json());
     save_weights(*m, (root / "unet" / "diffusion_pytorch_model.safetensors").string(), on_disk);
   }
+  if (o.kind == ModelKind::Depth) {
+    // stabilityai/stable-diffusion-2-depth ships its depth estimator (a DPT-hybrid) and the
+    // feature extractor's preprocessor_config.json too: photos (learn --images) need them.
+    const fs::path estimator = root / "depth_estimator";
+    make_random_vision_model(estimator.string(), VisionModelKind::DPTHybrid, o.full_size, o.seed + 4);
+    fs::create_directories(root / "feature_extractor");
+    fs::rename(estimator / "preprocessor_config.json", root / "feature_extractor" / "preprocessor_config.json");
+  }
   fs::create_directories(root / "scheduler");
   // stabilityai/stable-diffusion-2-depth scheduler/scheduler_config.json (PNDM, skip_prk_steps).
   json sched = {{"_class_name", "PNDMScheduler"}, {"_diffusers_version", "0.8.0"},  {"beta_end", 0.012},
@@ -249,8 +261,8 @@ void make_random_model(const std::string& out_dir, const MakeModelOptions& o) {
   json index;
   if (o.kind == ModelKind::Depth) {
     index["_class_name"] = "StableDiffusionDepth2ImgPipeline";
-    index["depth_estimator"] = {nullptr, nullptr};
-    index["feature_extractor"] = {nullptr, nullptr};
+    index["depth_estimator"] = {"transformers", "DPTForDepthEstimation"};
+    index["feature_extractor"] = {"transformers", "DPTFeatureExtractor"};
   } else {
     index["_class_name"] = "StableDiffusionInpaintPipeline";
     index["feature_extractor"] = {nullptr, nullptr};

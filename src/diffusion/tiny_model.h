@@ -31,6 +31,8 @@ CLIPTextConfig random_text_config(bool full_size, std::int64_t tokenizer_vocab_s
 // tables N(0,0.02)) allocated directly in `dtype`.
 UNet2DConditionModel random_unet(const UNetConfig& c, c10::ScalarType dtype, std::uint64_t seed);
 AutoencoderKL random_vae(const VAEConfig& c, c10::ScalarType dtype, std::uint64_t seed);
+// The fixture-style perturbation above, on a module init_random_weights has initialised.
+void finish_random_init(torch::nn::Module& m, std::uint64_t seed);
 CLIPTextModel random_text_encoder(const CLIPTextConfig& c, c10::ScalarType dtype, std::uint64_t seed);
 
 // The tiny byte-level BPE vocabulary: the 256 byte symbols (GPT-2 / CLIP byte-to-unicode

@@ -2,7 +2,7 @@
 // (bpe_simple_vocab_16e6.txt.gz) or a Hugging Face tokenizer folder (vocab.json + merges.txt).
 // No libtorch here: ids are plain int64 vectors.
 //
-// Three behaviours (see ../shared/reference/README.md, "tokenizer/"):
+// Three behaviours (see tests/fixtures/reference/README.md, "tokenizer/"):
 //   HfSd2  transformers CLIPTokenizer as configured for stabilityai/stable-diffusion-2*: pad
 //          token "!" (id 0), so every "!" in the text is split out and becomes id 0 (diffusers
 //          parity; the default).

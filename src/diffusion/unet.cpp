@@ -11,6 +11,7 @@
 #include "diffusion/attention.h"
 #include "diffusion/blocks.h"
 #include "diffusion/checkpointing.h"
+#include "diffusion/deep_cache.h"
 #include "diffusion/weights.h"
 
 namespace texture::diffusion {
@@ -376,14 +377,16 @@ class DownBlockImpl : public torch::nn::Module {
       downsamplers->push_back(downsampler);
     }
   }
-  // Appends every output to `skips` (the res_samples of diffusers).
+  // Appends every output to `skips` (the res_samples of diffusers). DeepCache's cached steps
+  // pass `layers`: then only the first `layers` layers run, never the downsampler.
   torch::Tensor forward(torch::Tensor h, const torch::Tensor& temb, const torch::Tensor& context,
-                        std::vector<torch::Tensor>& skips) {
-    for (std::size_t l = 0; l < resnet_list.size(); ++l) {
+                        std::vector<torch::Tensor>& skips, std::size_t layers = SIZE_MAX) {
+    for (std::size_t l = 0; l < resnet_list.size() && l < layers; ++l) {
       h = resnet_list[l]->forward(h, temb);
       if (!attention_list.empty()) h = attention_list[l]->forward(h, context);
       skips.push_back(h);
     }
+    if (layers != SIZE_MAX) return h;  // the downsampler is deep for every branch at this level
     if (downsampler) {
       h = downsampler->forward(h);
       skips.push_back(h);
@@ -449,10 +452,14 @@ class UpBlockImpl : public torch::nn::Module {
     (void)i;
   }
   std::size_t num_resnets() const { return resnet_list.size(); }
-  // `skips` holds this block's skips, the last one used first.
+  // `skips` holds the skips of the layers run, the last one used first. DeepCache: the layers
+  // before `first_layer` are not run (h is then what enters that layer), and *entering, when
+  // set, receives what enters layer `record_layer`.
   torch::Tensor forward(torch::Tensor h, const torch::Tensor& temb, const torch::Tensor& context,
-                        std::vector<torch::Tensor> skips, const std::vector<std::int64_t>& upsample_size) {
-    for (std::size_t l = 0; l < resnet_list.size(); ++l) {
+                        std::vector<torch::Tensor> skips, const std::vector<std::int64_t>& upsample_size,
+                        std::size_t first_layer = 0, std::size_t record_layer = 0, torch::Tensor* entering = nullptr) {
+    for (std::size_t l = first_layer; l < resnet_list.size(); ++l) {
+      if (l == record_layer && entering) *entering = h;
       h = at::cat({h, skips.back()}, 1);  // current hidden first, skip second
       skips.pop_back();
       h = resnet_list[l]->forward(h, temb);
@@ -518,8 +525,9 @@ void UNet2DConditionModelImpl::capture(const char* name, const torch::Tensor& t)
   if (capture_) (*capture_)[name] = t.detach().clone();
 }
 
-torch::Tensor UNet2DConditionModelImpl::forward(const torch::Tensor& sample, const torch::Tensor& timesteps,
-                                                const torch::Tensor& encoder_hidden_states) {
+std::pair<torch::Tensor, torch::Tensor> UNet2DConditionModelImpl::embed(const torch::Tensor& sample,
+                                                                        const torch::Tensor& timesteps,
+                                                                        const torch::Tensor& encoder_hidden_states) {
   const auto& c = config_;
   if (sample.dim() != 4 || sample.size(1) != c.in_channels)
     fail("unet: sample must be [B, " + std::to_string(c.in_channels) + ", h, w], got " + std::to_string(sample.dim()) +
@@ -547,7 +555,12 @@ torch::Tensor UNet2DConditionModelImpl::forward(const torch::Tensor& sample, con
   auto temb = time_embedding_->forward(emb.to(dtype));
   capture("time_embedding", temb);
 
-  auto context = encoder_hidden_states.to(dtype);
+  return {temb, encoder_hidden_states.to(dtype)};
+}
+
+torch::Tensor UNet2DConditionModelImpl::forward(const torch::Tensor& sample, const torch::Tensor& timesteps,
+                                                const torch::Tensor& encoder_hidden_states) {
+  const auto [temb, context] = embed(sample, timesteps, encoder_hidden_states);
   auto h = conv_in_->forward(sample);
   capture("conv_in", h);
   std::vector<torch::Tensor> skips{h};
@@ -609,6 +622,40 @@ torch::Tensor UNet2DConditionModelImpl::forward(const torch::Tensor& sample, con
   h = conv_out_->forward(at::silu(h));
   capture("conv_out", h);
   return h;
+}
+
+torch::Tensor UNet2DConditionModelImpl::forward_deep_cache(const torch::Tensor& sample, const torch::Tensor& timesteps,
+                                                           const torch::Tensor& encoder_hidden_states,
+                                                           const CacheBranch& branch, DeepCacheFeatures& features,
+                                                           bool full) {
+  branch.check(config_);
+  if (!full && !features.hidden.defined()) fail("unet: a cached DeepCache step needs a full pass first");
+  const auto [temb, context] = embed(sample, timesteps, encoder_hidden_states);
+  const std::size_t n = down_blocks_.size();
+  const std::size_t branch_up = n - 1 - branch.block;  // up_blocks_ index of the branch's level
+  const std::size_t first_layer = up_blocks_[branch_up]->num_resnets() - 1 - branch.layer;
+  auto h = conv_in_->forward(sample);
+  std::vector<torch::Tensor> skips{h};
+  for (std::size_t i = 0; i < n && (full || i <= branch.block); ++i)
+    h = down_blocks_[i]->forward(h, temb, context, skips, full || i < branch.block ? SIZE_MAX : branch.layer);
+  if (full) h = mid_block_->forward(h, temb, context);
+
+  const std::int64_t factor = std::int64_t(1) << (n - 1);
+  const bool explicit_sizes = sample.size(2) % factor != 0 || sample.size(3) % factor != 0;
+  if (!full) h = features.hidden;
+  for (std::size_t i = full ? 0 : branch_up; i < n; ++i) {
+    const bool at_branch = i == branch_up;
+    const std::size_t k = up_blocks_[i]->num_resnets() - (at_branch && !full ? first_layer : 0);
+    if (skips.size() < k) fail("unet: internal skip bookkeeping mismatch");
+    std::vector<torch::Tensor> mine(skips.end() - static_cast<std::ptrdiff_t>(k), skips.end());
+    skips.resize(skips.size() - k);
+    std::vector<std::int64_t> size;
+    if (i + 1 < n && explicit_sizes && !skips.empty()) size = {skips.back().size(2), skips.back().size(3)};
+    h = up_blocks_[i]->forward(h, temb, context, std::move(mine), size, at_branch && !full ? first_layer : 0,
+                               first_layer, at_branch && full ? &features.hidden : nullptr);
+  }
+  h = conv_norm_out_->forward(h);
+  return conv_out_->forward(at::silu(h));
 }
 
 UNet2DConditionModel load_unet(const std::string& dir, c10::ScalarType dtype, const c10::Device& device,

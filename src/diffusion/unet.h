@@ -2,13 +2,14 @@
 // torch::nn::Module whose submodule names mirror diffusers' state_dict keys
 // (down_blocks.0.attentions.0.transformer_blocks.0.attn1.to_q.weight, ...), so the same
 // module loads a diffusers checkpoint and can be trained by the transfer layer.
-// Every size comes from config.json; ../shared/reference/README.md lists the quirks matched
+// Every size comes from config.json; tests/fixtures/reference/README.md lists the quirks matched
 // here (head-count quirk, [cos, sin] embedding, skip order, explicit upsample sizes, ...).
 #pragma once
 
 #include <cstdint>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -47,6 +48,9 @@ struct UNetConfig {
   nlohmann::json to_json() const;  // a complete diffusers-0.25 config.json
 };
 
+struct CacheBranch;
+struct DeepCacheFeatures;
+
 namespace unet_detail {
 class TimestepEmbeddingImpl;
 class DownBlockImpl;
@@ -76,6 +80,13 @@ class UNet2DConditionModelImpl : public torch::nn::Module {
   void set_gradient_checkpointing(bool on) { checkpointing_ = on; }
   bool gradient_checkpointing() const { return checkpointing_; }
 
+  // DeepCache (diffusion/deep_cache.h): full = true is forward() that also stores in `features`
+  // what enters the branch's first shallow up layer; false runs only the shallow branch and
+  // takes the rest from `features`. Inference only (no gradient checkpointing, no captures).
+  torch::Tensor forward_deep_cache(const torch::Tensor& sample, const torch::Tensor& timesteps,
+                                   const torch::Tensor& encoder_hidden_states, const CacheBranch& branch,
+                                   DeepCacheFeatures& features, bool full);
+
   const UNetConfig& config() const { return config_; }
   // h and w must be multiples of this for the plain x2 upsampling (others work too, via
   // explicit sizes); also the smallest resolution ratio of the network.
@@ -83,6 +94,9 @@ class UNet2DConditionModelImpl : public torch::nn::Module {
 
  private:
   void capture(const char* name, const torch::Tensor& t);
+  // Checks the inputs; returns the time embedding and the context in the sample's dtype.
+  std::pair<torch::Tensor, torch::Tensor> embed(const torch::Tensor& sample, const torch::Tensor& timesteps,
+                                                const torch::Tensor& encoder_hidden_states);
   UNetConfig config_;
   std::map<std::string, torch::Tensor>* capture_ = nullptr;
   bool checkpointing_ = false;

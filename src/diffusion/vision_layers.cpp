@@ -48,8 +48,29 @@ ConvTranspose2dImpl::ConvTranspose2dImpl(std::int64_t in, std::int64_t out, std:
   bias = register_parameter("bias", at::empty({out}, options(alloc)));
 }
 
+// libtorch 1.13 runs a bf16 transposed convolution only through oneDNN (x86 with AVX-512); on
+// other CPUs its fallback kernel has no bf16 ("slow_conv_transpose2d_out_cpu" not implemented),
+// so there the layer computes in float32 and rounds its output to bf16. Probed once, so CPUs
+// with the kernel keep its exact numbers.
+static bool bf16_conv_transpose_supported() {
+  static const bool supported = [] {
+    try {
+      const auto options = at::TensorOptions().dtype(at::kBFloat16);
+      at::conv_transpose2d(at::zeros({1, 1, 1, 1}, options), at::zeros({1, 1, 2, 2}, options), {}, {2, 2});
+      return true;
+    } catch (const c10::Error&) {
+      return false;
+    }
+  }();
+  return supported;
+}
+
 torch::Tensor ConvTranspose2dImpl::forward(const torch::Tensor& x) {
-  auto y = at::conv_transpose2d(x, weight, bias, {factor, factor});
+  const bool emulate = x.scalar_type() == at::kBFloat16 && !bf16_conv_transpose_supported();
+  auto y = emulate
+               ? at::conv_transpose2d(x.to(at::kFloat), weight.to(at::kFloat), bias.to(at::kFloat), {factor, factor})
+                     .to(at::kBFloat16)
+               : at::conv_transpose2d(x, weight, bias, {factor, factor});
   FlopCounter::add(2.0 * double(x.numel()) * double(weight.size(1) * factor * factor));
   return y;
 }

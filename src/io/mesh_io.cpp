@@ -285,9 +285,12 @@ Mesh load_with_assimp(const std::string& path, const std::string& ext, const std
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const unsigned flags = aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
   const aiScene* scene = nullptr;
+  const std::vector<std::uint8_t> padded = ext == ".glb" ? padded_short_glb1(bytes) : std::vector<std::uint8_t>{};
   if (ext == ".off") {
     const std::string clean = off_for_assimp(bytes);
     scene = importer.ReadFileFromMemory(clean.data(), clean.size(), flags, "off");
+  } else if (!padded.empty()) {
+    scene = importer.ReadFileFromMemory(padded.data(), padded.size(), flags, "glb");
   } else {
     scene = importer.ReadFile(path, flags);
   }

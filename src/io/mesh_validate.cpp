@@ -560,11 +560,18 @@ fs::path external_gltf_file(const std::string& path, const std::string& base_dir
 
 class GltfChecker {
  public:
-  // `root` is glTF 2.0, or 1.0 translated to the 2.0 layout (`from_gltf1`).
+  // `root` is glTF 2.0, or 1.0 translated to the 2.0 layout (`from_gltf1`). `short_bin`: the GLB
+  // ends before the length its header declares, so `bin` holds only the bytes present.
   GltfChecker(const std::string& path, const nlohmann::json& root, const std::string& base_dir, const Bytes* bin,
-              const MeshCheckOptions& options, MeshNotes* notes, bool from_gltf1)
-      : path_(path), root_(root), base_dir_(base_dir), bin_(bin), options_(options), notes_(notes),
-        from_gltf1_(from_gltf1) {}
+              const MeshCheckOptions& options, MeshNotes* notes, bool from_gltf1, bool short_bin = false)
+      : path_(path),
+        root_(root),
+        base_dir_(base_dir),
+        bin_(bin),
+        options_(options),
+        notes_(notes),
+        from_gltf1_(from_gltf1),
+        short_bin_(short_bin) {}
 
   void run() {
     if (!root_.is_object()) fail_file(path_, "glTF JSON is not an object");
@@ -683,7 +690,8 @@ class GltfChecker {
       std::uint64_t available = 0;
       if (!uri) {
         if (!bin_ || (i != 0 && !from_gltf1_)) fail_file(path_, what + " has no uri and there is no GLB binary chunk");
-        available = bin_->size();
+        // A short GLB's body may declare more than is there: what is used must lie inside it.
+        available = short_bin_ ? length : bin_->size();
       } else {
         if (!uri->is_string()) fail_file(path_, what + ".uri is not a string");
         const std::string u = uri->get<std::string>();
@@ -722,6 +730,17 @@ class GltfChecker {
         fail_file(path_, what + " reads past the end of its buffer");
       views_.push_back({buffer, offset, length, stride});
     }
+  }
+
+  // In a short GLB, bytes [begin, end) of view `view` must be in the file.
+  void require_present(size_t view, std::uint64_t begin, double end, const std::string& what) const {
+    const View& v = views_[view];
+    if (!short_bin_ || member("uri", item("buffers", v.buffer))) return;
+    if (static_cast<double>(v.offset) + end > static_cast<double>(bin_->size()))
+      fail_file(path_, "truncated: " + what + " lies past the end of the file (GLB body bytes " +
+                           std::to_string(v.offset + begin) + ".." +
+                           std::to_string(static_cast<long long>(static_cast<double>(v.offset) + end)) + ", of which " +
+                           std::to_string(bin_->size()) + " are present)");
   }
 
   struct View {
@@ -765,6 +784,7 @@ class GltfChecker {
     if (end > static_cast<double>(v.length))
       fail_file(path_, what + " reads past the end of its bufferView (" + std::to_string(static_cast<long long>(end)) +
                            " > " + std::to_string(v.length) + " bytes)");
+    require_present(view, offset, end, what);
   }
 
   void check_accessors() {
@@ -828,6 +848,7 @@ class GltfChecker {
       const auto& im = item("images", i);
       size_t view = 0;
       const bool has_view = index(im, "bufferView", "bufferViews", name("images", i), view);
+      if (has_view) require_present(view, 0, static_cast<double>(views_[view].length), name("images", i));
       const auto* uri = member("uri", im);
       if (!has_view && (!uri || !uri->is_string())) fail_file(path_, name("images", i) + " has neither uri nor bufferView");
       if (uri && uri->is_string() && uri->get<std::string>().rfind("data:", 0) != 0)
@@ -1105,6 +1126,7 @@ class GltfChecker {
   MeshCheckOptions options_;
   MeshNotes* notes_;
   bool from_gltf1_;
+  bool short_bin_;
   std::set<std::uint64_t> decoded_accessors_;
   std::vector<std::uint64_t> buffer_lengths_;
   std::vector<View> views_;
@@ -1116,9 +1138,11 @@ class GltfChecker {
 
 namespace {
 
-// `glb_body`: the JSON came from a GLB version 1, whose body is the buffer "binary_glTF".
-void check_gltf_text(const std::string& path, const std::string& json_text, const std::string& base_dir, const Bytes* bin,
-                     const MeshCheckOptions& options, MeshNotes* notes, bool glb_body) {
+// `glb_body`: the JSON came from a GLB version 1, whose body is the buffer "binary_glTF";
+// `short_body`: that body ends before the length the GLB header declares.
+void check_gltf_text(const std::string& path, const std::string& json_text, const std::string& base_dir,
+                     const Bytes* bin, const MeshCheckOptions& options, MeshNotes* notes, bool glb_body,
+                     bool short_body = false) {
   check_json_depth(path, json_text);
   const nlohmann::json root = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
   if (root.is_discarded()) fail_file(path, "invalid glTF JSON");
@@ -1126,12 +1150,14 @@ void check_gltf_text(const std::string& path, const std::string& json_text, cons
   const auto asset = root.find("asset");
   const nlohmann::json* version =
       asset != root.end() && asset->is_object() && asset->contains("version") ? &(*asset)["version"] : nullptr;
-  const std::string v = version && version->is_string() ? version->get<std::string>() : "";
+  std::string v = version && version->is_string() ? version->get<std::string>() : "";
+  // Early glTF 1.0 exporters (collada2gltf) wrote the version as the number 1.
+  if (version && version->is_number() && version->get<double>() >= 1 && version->get<double>() < 2) v = "1.0";
   if (v.rfind("2", 0) == 0 && !glb_body) {
     GltfChecker(path, root, base_dir, bin, options, notes, false).run();
   } else if (v.rfind("1", 0) == 0) {
     const nlohmann::json as2 = gltf1_in_gltf2_layout(path, root, glb_body);
-    GltfChecker(path, as2, base_dir, glb_body ? bin : nullptr, options, notes, true).run();
+    GltfChecker(path, as2, base_dir, glb_body ? bin : nullptr, options, notes, true, short_body).run();
     if (notes && (root.contains("techniques") || root.contains("shaders") || root.contains("programs")))
       notes->push_back(path + ": ignored the glTF 1.0 techniques and shaders (the diffuse colour or texture is used)");
   } else {
@@ -1144,17 +1170,36 @@ void check_gltf_text(const std::string& path, const std::string& json_text, cons
 // (0: JSON) and the body, which is the buffer "binary_glTF".
 void prevalidate_glb1(const std::string& path, const Bytes& bytes, const MeshCheckOptions& options, MeshNotes* notes) {
   if (bytes.size() < 20) fail_file(path, "truncated: too short for a GLB version 1 header");
-  const std::uint64_t length = read_u32(bytes, 8), content = read_u32(bytes, 12);
-  if (length > bytes.size())
-    fail_file(path, "truncated: GLB header length " + std::to_string(length) + " exceeds the file size " + std::to_string(bytes.size()));
+  const std::uint64_t declared = read_u32(bytes, 8), content = read_u32(bytes, 12);
+  // Some files in circulation end before the length their header declares (Debian's
+  // assimp-testmodels BoxTextured.glb lacks 33 bytes). Assimp reads them; they are read here
+  // only when the JSON and every accessor and image lie inside the bytes present.
+  const bool short_file = declared > bytes.size();
+  const std::uint64_t length = short_file ? bytes.size() : declared;
   if (read_u32(bytes, 16) != 0) fail_file(path, "GLB version 1 content is not JSON (format " + std::to_string(read_u32(bytes, 16)) + ")");
-  if (length < 20 || content > length - 20) fail_file(path, "GLB version 1 JSON length " + std::to_string(content) + " runs past the end of the file");
+  if (length < 20 || content > length - 20)
+    fail_file(path, short_file
+                        ? "truncated: GLB header length " + std::to_string(declared) + " exceeds the file size " +
+                              std::to_string(bytes.size()) + " and the JSON runs past its end"
+                        : "GLB version 1 JSON length " + std::to_string(content) + " runs past the end of the file");
   const std::string json(reinterpret_cast<const char*>(bytes.data()) + 20, content);
   const Bytes body(bytes.begin() + 20 + static_cast<std::ptrdiff_t>(content), bytes.begin() + static_cast<std::ptrdiff_t>(length));
-  check_gltf_text(path, json, fs::path(path).parent_path().string(), &body, options, notes, true);
+  check_gltf_text(path, json, fs::path(path).parent_path().string(), &body, options, notes, true, short_file);
+  if (short_file && notes)
+    notes->push_back(path + ": the GLB header declares " + std::to_string(declared) + " bytes but the file has " +
+                     std::to_string(bytes.size()) + "; read, since every accessor and image lies inside it");
 }
 
 }  // namespace
+
+Bytes padded_short_glb1(const Bytes& bytes) {
+  if (bytes.size() < 20 || read_u32(bytes, 0) != 0x46546C67u || read_u32(bytes, 4) != 1) return {};
+  const std::uint64_t declared = read_u32(bytes, 8);
+  if (declared <= bytes.size()) return {};
+  Bytes padded(bytes);
+  padded.resize(declared, 0);
+  return padded;
+}
 
 void prevalidate_gltf_json(const std::string& path, const std::string& json_text, const std::string& base_dir,
                            const Bytes* bin, const MeshCheckOptions& options, MeshNotes* notes) {

@@ -39,6 +39,10 @@ void prevalidate_stl(const std::string& path, const std::vector<std::uint8_t>& b
 // GLB version 2, and version 1 (glTF 1.0 with KHR_binary_glTF).
 void prevalidate_glb(const std::string& path, const std::vector<std::uint8_t>& bytes,
                      const MeshCheckOptions& options = {}, MeshNotes* notes = nullptr);
+// A GLB version 1 that ends before the length its header declares, padded with zeros to that
+// length: assimp refuses the short file, and prevalidate_glb has checked that nothing the file
+// uses lies in the padding. Empty for any other file.
+std::vector<std::uint8_t> padded_short_glb1(const std::vector<std::uint8_t>& bytes);
 // glTF 2.0, and 1.0 (checked in the 2.0 layout it is translated to). `base_dir` resolves
 // external buffer URIs; `bin` is the GLB BIN chunk (null for .gltf).
 void prevalidate_gltf_json(const std::string& path, const std::string& json_text, const std::string& base_dir,

@@ -9,7 +9,7 @@
 #include "paint/trimap.h"
 #include "render/camera.h"
 #include "render/rasterizer.h"
-#include "render/texture_padding.h"
+#include "paint/surface_fill.h"
 
 namespace texture {
 
@@ -73,7 +73,7 @@ MultiviewProjection project_views(const Mesh& mesh, const std::vector<ViewImage>
     s.seconds = r.seconds;
     out.views.push_back(s);
   }
-  fill_and_pad_atlas(out.atlas, out.painted, cfg.atlas.gutter);
+  finish_atlas(mesh, out.atlas, out.painted, cfg.atlas.gutter, &out.filled);
   return out;
 }
 

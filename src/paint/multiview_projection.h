@@ -34,6 +34,7 @@ struct MultiviewProjection {
   Image atlas;                        // 3 channels, filled and padded
   Image meta;                         // 3 channels: channel 0 = best z-normal per texel
   std::vector<std::uint8_t> painted;  // texels some view's loss constrained (before filling)
+  std::vector<std::uint8_t> filled;   // texels the surface fill coloured (paint/surface_fill.h)
   std::vector<ViewProjectionStats> views;
 };
 

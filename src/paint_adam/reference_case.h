@@ -1,4 +1,4 @@
-// The reference fixtures (../shared/reference/texture, README there) read into the paint
+// The reference fixtures (tests/fixtures/reference/texture, README there) read into the paint
 // layer's types, and one runner per component that computes every expected tensor of a case
 // with the library functions the pipeline calls. `texture debug run trimap|checkerboard|crop|
 // depth-prep|project-back` and the parity tests both go through these runners.

@@ -21,7 +21,13 @@ struct DiffusionModelPaths {
   // stock). A prompt with "<D_v>" gets the view's direction token there instead of the
   // ", {direction} view" suffix.
   std::string concept_dir;
+  // The tiny autoencoder (--tiny-vae), used when diffusion.vae is "tiny": a folder or repo id;
+  // "" = madebyollin/taesd from the Hugging Face cache.
+  std::string tiny_vae;
 };
+
+// The config needs the inpainting UNet (a mode that inpaints, with more than one view).
+bool needs_inpainting_model(const MethodConfig& config);
 
 class DiffusionViewGenerator : public ViewGenerator {
  public:
@@ -29,11 +35,18 @@ class DiffusionViewGenerator : public ViewGenerator {
   ~DiffusionViewGenerator() override;
   Image generate(const ViewDiffusionInput& input, const std::function<void(int, int)>& on_step) override;
 
+  // Paints the next run with these models and `config` (another prompt, seed, schedule,
+  // sizes): `texture batch` loads the models once. The dtype must be the one loaded, and the
+  // inpainting UNet loaded when `config` needs it. Text embeddings stay cached by prompt; the
+  // time split starts again from zero.
+  void use_config(const MethodConfig& config);
+
   // One line per loaded model: path, parameters, size, dtype.
   std::string describe() const;
   // Wall seconds so far by part: "load", "text_encoder", "unet_loop" (the UNet calls with
   // blending and scheduler steps), "vae" (encodes + decodes), "sampling_other" (crop
-  // tensors, depth preparation, noise draws).
+  // tensors, depth preparation, noise draws); of unet_loop, "unet_full" and "unet_cached" (the
+  // full and the DeepCache-cached UNet passes).
   std::map<std::string, double> seconds_by_part() const override;
 
  private:

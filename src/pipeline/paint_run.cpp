@@ -2,16 +2,19 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <optional>
 
 #include "atlas/unwrap.h"
 #include "core/error.h"
 #include "core/file_util.h"
 #include "core/interrupt.h"
+#include "core/json_progress.h"
 #include "core/progress.h"
 #include "core/stopwatch.h"
 #include "image/image_io.h"
 #include "io/glb_export.h"
 #include "io/obj_export.h"
+#include "paint/surface_fill.h"
 #include "pipeline/run_coverage.h"
 #include "pipeline/run_dir.h"
 #include "pipeline/run_record.h"
@@ -62,6 +65,19 @@ class TimedGenerator : public ViewGenerator {
  private:
   ViewGenerator& inner_;
 };
+
+// --progress json after a view: the latest view image (its diffusion output; the render when
+// the view was skipped) and the atlas after it, when view images are written.
+nlohmann::json view_event(const PaintJob& job, const ViewResult& result, int views) {
+  nlohmann::json event = {{"view", result.view_index + 1}, {"views", views}, {"skipped", result.skipped}};
+  const fs::path dir = view_image_dir(job.run_dir, result.view_index);
+  event["image"] = job.save_view_images
+                       ? nlohmann::json((dir / (result.skipped ? "render.png" : "output.png")).string())
+                       : nlohmann::json(nullptr);
+  event["atlas"] =
+      job.save_view_images && !result.skipped ? nlohmann::json((dir / "atlas.png").string()) : nlohmann::json(nullptr);
+  return event;
+}
 
 }  // namespace
 
@@ -125,7 +141,17 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
   const int planned = static_cast<int>(config.camera.views.size()) +
                       (coverage.planner().auto_views() ? config.coverage.max_extra_views : 0);
   const int steps = config.guide.num_inference_steps + 1;
-  Progress progress("paint", static_cast<long>(std::max(planned, painter.view_count())) * steps, job.quiet);
+  const long total_steps = static_cast<long>(std::max(planned, painter.view_count())) * steps;
+  Progress progress("paint", total_steps, job.quiet || job.progress_json);
+  std::optional<JsonProgress> json;
+  if (job.progress_json) {
+    json.emplace(total_steps, static_cast<long>(state.next_view) * steps);
+    json->emit("start", static_cast<long>(state.next_view) * steps,
+               {{"run", job.run_dir.string()},
+                {"views_done", state.next_view},
+                {"views", painter.view_count()},
+                {"steps", steps}});
+  }
   double projection_s = 0;
   auto stages = [&] {
     const double total = seconds_since(start);
@@ -140,6 +166,9 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
     if (job.stop_after_views >= 0 && state.next_view >= job.stop_after_views) break;
     const int v = state.next_view;
     auto on_step = [&](int i, int n) {
+      if (json)
+        json->emit("step", static_cast<long>(v) * steps + i,
+                   {{"view", v + 1}, {"views", views}, {"step", i}, {"steps", n}});
       progress.update(static_cast<long>(v) * steps + i,
                       "view " + std::to_string(v + 1) + "/" + std::to_string(views) + " step " + std::to_string(i) +
                           "/" + std::to_string(n));
@@ -156,6 +185,7 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
                        result.skipped);
     recorder.write(false, seconds_since(start), stages(), timed.seconds_by_part(), &state.texture);
     ++outcome.views_painted;
+    if (json) json->emit("view", static_cast<long>(state.next_view) * steps, view_event(job, result, views));
     progress.update(static_cast<long>(state.next_view) * steps,
                     "view " + std::to_string(state.next_view) + "/" + std::to_string(views) +
                         (result.skipped ? " (skipped: nothing to edit)" : ""));
@@ -163,12 +193,22 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
   outcome.complete = state.next_view >= painter.view_count();
   coverage.write(job.run_dir);
   if (outcome.complete) {
-    write_outputs(prepared, config, painter.finished_texture(state), job);
+    std::vector<std::uint8_t> filled;
+    const Image texture = painter.finished_texture(state, &filled);
+    // RUN/filled.png: the texels no view painted, coloured from the surface around them.
+    save_png((job.run_dir / "filled.png").string(), fill_mask_image(filled, texture.width, texture.height));
+    write_outputs(prepared, config, texture, job);
     progress.finish();
-  } else if (!job.quiet) {
-    std::fprintf(stderr, "paint: stopped after view %d of %d; continue with --resume %s\n", state.next_view,
-                 painter.view_count(),
-                 job.run_dir.string().c_str());
+    if (json)
+      json->emit("done", total_steps,
+                 {{"texture", (job.run_dir / "texture.png").string()}, {"mesh", (job.run_dir / "mesh.obj").string()}});
+  } else {
+    if (json)
+      json->emit("stopped", static_cast<long>(state.next_view) * steps,
+                 {{"views_done", state.next_view}, {"views", painter.view_count()}, {"resume", job.run_dir.string()}});
+    if (!job.quiet)
+      std::fprintf(stderr, "paint: stopped after view %d of %d; continue with --resume %s\n", state.next_view,
+                   painter.view_count(), job.run_dir.string().c_str());
   }
   if (!job.quiet) std::fprintf(stderr, "paint: %s\n", coverage.summary().c_str());
   outcome.seconds = seconds_since(start);

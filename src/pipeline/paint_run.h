@@ -40,6 +40,7 @@ struct PaintJob {
   int turntable_size = 512;
   bool save_view_images = true;
   bool quiet = false;
+  bool progress_json = false;  // --progress json: JSON lines on stderr (core/json_progress.h) instead of the bar
 };
 
 struct PaintOutcome {

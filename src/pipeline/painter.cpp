@@ -12,7 +12,7 @@
 #include "paint_adam/projection_adam.h"
 #include "render/camera.h"
 #include "render/rasterizer.h"
-#include "render/texture_padding.h"
+#include "paint/surface_fill.h"
 
 namespace texture {
 namespace {
@@ -201,9 +201,9 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
   return result;
 }
 
-Image Painter::finished_texture(const PaintState& state) const {
+Image Painter::finished_texture(const PaintState& state, std::vector<std::uint8_t>* filled) const {
   Image out = state.texture;
-  fill_and_pad_atlas(out, painted_texels(state.texture, trimap_), config_.atlas.gutter);
+  finish_atlas(mesh_, out, painted_texels(state.texture, trimap_), config_.atlas.gutter, filled);
   return out;
 }
 

@@ -96,9 +96,10 @@ class Painter {
   // Paints view state.next_view and advances it.
   ViewResult paint_view(PaintState& state, const std::function<void(int, int)>& on_step = {});
 
-  // After the last view: never-painted texels get the mean painted colour, painted texels are
-  // padded across chart borders by atlas.gutter texels.
-  Image finished_texture(const PaintState& state) const;
+  // After the last view: never-painted texels of the charts are filled from the painted surface
+  // around them (paint/surface_fill.h; `filled` receives their mask), painted texels are padded
+  // across chart borders by atlas.gutter texels, the rest gets the mean painted colour.
+  Image finished_texture(const PaintState& state, std::vector<std::uint8_t>* filled = nullptr) const;
 
   int view_count() const { return static_cast<int>(config_.camera.views.size()); }
   const ViewSpec& view(int v) const { return config_.camera.views.at(v); }

@@ -83,10 +83,14 @@ std::optional<Checkpoint> load_checkpoint(const fs::path& run_dir) {
   return c;
 }
 
-void save_view_images(const fs::path& run_dir, const ViewResult& view, const Image& atlas_after) {
+fs::path view_image_dir(const fs::path& run_dir, int view_index) {
   char name[16];
-  std::snprintf(name, sizeof name, "%02d", view.view_index + 1);
-  const fs::path dir = run_dir / "views" / name;
+  std::snprintf(name, sizeof name, "%02d", view_index + 1);
+  return run_dir / "views" / name;
+}
+
+void save_view_images(const fs::path& run_dir, const ViewResult& view, const Image& atlas_after) {
+  const fs::path dir = view_image_dir(run_dir, view.view_index);
   fs::create_directories(dir);
   save_png((dir / "render.png").string(), view.render);
   save_png((dir / "depth.png").string(), grey_image(view.depth.data, view.depth.width, view.depth.height));

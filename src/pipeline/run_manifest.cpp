@@ -60,6 +60,7 @@ void save_run_manifest(const fs::path& run_dir, const RunManifest& m) {
               {"save_view_images", m.options.save_view_images},
               {"allow_external_files", m.options.allow_external_files}}},
             {"config", config}};
+  if (!m.tiny_vae.spec.empty() || !m.tiny_vae.folder.empty()) j["tiny_vae"] = model_json(m.tiny_vae);
   if (m.command == "edit")
     j["edit"] = {{"texture", m.edit.texture},
                  {"texture_hash", m.edit.texture_hash},
@@ -97,6 +98,7 @@ std::optional<RunManifest> load_run_manifest(const fs::path& run_dir) {
   if (m.mesh.empty()) fail_file(path, "no mesh path");
   m.depth_model = model_from(j, "depth_model", path);
   m.inpaint_model = model_from(j, "inpaint_model", path);
+  m.tiny_vae = model_from(j, "tiny_vae", path);
   m.concept_dir = field<std::string>(j, "concept", path, "");
   const json o = field<json>(j, "options", path, json::object());
   m.options.up = field<std::string>(o, "up", path, "y");

@@ -59,6 +59,7 @@ struct RunManifest {
   std::vector<std::string> command_line;
   std::string mesh, mesh_hash;
   RecordedModel depth_model, inpaint_model;
+  RecordedModel tiny_vae;  // diffusion.vae "tiny" only (written then, as "tiny_vae")
   std::string concept_dir;
   RunOptionsRecord options;
   MethodConfig config;

@@ -6,7 +6,7 @@
 // turned toward the camera has a camera-space normal with z > 0).
 // Pixel space: x to the right, y DOWN, row 0 at the top of the image; pixel (col, row) covers
 // [col, col + 1) x [row, row + 1), so its centre is (col + 0.5, row + 0.5). This is the
-// convention of /work/shared/tools/camera_check.py (which numbers centres col, row).
+// convention of tests/tools/camera_check.py (OpenGL's look-at and perspective matrices).
 #pragma once
 
 #include <string>

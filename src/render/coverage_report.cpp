@@ -32,6 +32,15 @@ nlohmann::json coverage_json(const ViewPlanner &planner) {
                       {"method",
                        "area-weighted surface samples tested against "
                        "each view's face-id and depth buffers"},
+                      {"enclosed_fraction", planner.enclosed_fraction()},
+                      {"fractions_of", "the visible surface (what some camera outside the bounding sphere sees)"},
+                      {"enclosure",
+                       {{"what", "surface no eye outside the bounding sphere sees (of the whole surface)"},
+                        {"directions", planner.outside().directions},
+                        {"distances_in_radii", planner.outside().distances},
+                        {"cameras", planner.outside().cameras()},
+                        {"render_size", planner.outside().render_size},
+                        {"seconds", planner.outside().seconds}}},
                       {"measure_seconds", planner.measure_seconds()},
                       {"selection_seconds", planner.selection_seconds()},
                       {"views", views}};
@@ -49,10 +58,18 @@ std::string coverage_summary(const ViewPlanner &planner) {
   for (const CoverageStep &s : planner.steps()) extra += s.extra;
   char text[256];
   std::snprintf(text, sizeof text,
-                "coverage: unseen %.2f%%, grazing %.2f%% of the surface after "
+                "coverage: unseen %.2f%%, grazing %.2f%% of the visible surface after "
                 "%zu view(s) (%d extra)",
                 100.0 * planner.unseen_fraction(), 100.0 * planner.grazing_fraction(), planner.steps().size(), extra);
   std::string out = text;
+  if (planner.enclosed_fraction() > 0) {
+    std::snprintf(text, sizeof text, "; %.1f%% of the surface enclosed (no outside camera sees it)",
+                  100.0 * planner.enclosed_fraction());
+    out += text;
+  }
+  // The inside of a vase is no failure of the views: say what happens to it.
+  if (planner.enclosed_fraction() > 0 || planner.unseen_fraction() > 0)
+    out += "; what no view painted is filled from the painted surface around it";
   if (planner.has_region() && !planner.steps().empty()) {
     std::snprintf(text, sizeof text, "; edited area: unseen %.2f%%, grazing %.2f%%",
                   100.0 * planner.steps().back().region_unseen_fraction,

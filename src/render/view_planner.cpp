@@ -58,7 +58,11 @@ std::vector<float> region_from_texel_mask(const SurfaceSamples &samples, const I
 }
 
 ViewPlanner::ViewPlanner(const Mesh &mesh, const MethodConfig &config)
-    : mesh_(mesh), config_(config), samples_(sample_surface(mesh, config.coverage.samples)), whole_(samples_) {
+    : mesh_(mesh),
+      config_(config),
+      samples_(sample_surface(mesh, config.coverage.samples)),
+      outside_(outside_visibility(mesh, samples_, config.coverage)),
+      whole_(samples_, outside_.visible) {
   const CoverageConfig &c = config_.coverage;
   if (c.views != "fixed" && c.views != "auto") fail("coverage.views '" + c.views + "': expected fixed or auto");
   if (c.max_extra_views < 0 || c.max_extra_views > 100) fail("coverage.max_extra_views must be in [0, 100]");
@@ -74,6 +78,9 @@ ViewPlanner::ViewPlanner(const Mesh &mesh, const MethodConfig &config)
 
 void ViewPlanner::set_region(std::vector<float> region) {
   if (!steps_.empty()) fail("coverage: the region must be set before the first view");
+  // The edited area no outside camera sees is left to the fill, as everywhere else.
+  if (region.size() == outside_.visible.size())
+    for (std::size_t i = 0; i < region.size(); ++i) region[i] *= outside_.visible[i];
   region_.emplace(samples_, std::move(region));
 }
 
@@ -200,7 +207,7 @@ std::optional<ViewSpec> ViewPlanner::next_extra_view() {
   if (best < 0 || best_gain < c.min_view_gain) {
     stop_reason_ = "no candidate view gains " + percent(c.min_view_gain) + " (left unseen " +
                    percent(target.unseen_fraction()) + ", grazing " + percent(target.grazing_fraction()) + where +
-                   ": hidden from every outside view, e.g. closed cavities)";
+                   ": seen only from eyes the candidates do not reach)";
     return std::nullopt;
   }
   candidates_[best].used = true;

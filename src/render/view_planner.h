@@ -26,6 +26,7 @@
 #include "geometry/mesh.h"
 #include "image/image.h"
 #include "render/coverage.h"
+#include "render/enclosure.h"
 #include "render/raster_frame.h"
 
 namespace texture {
@@ -35,8 +36,8 @@ struct CoverageStep {
   ViewSpec view;
   std::string direction;
   bool extra = false;            // chosen by the planner (not in camera.views)
-  double new_area_fraction = 0;  // of the whole surface, first seen by this view
-  double unseen_fraction = 0;    // of the whole surface, after this view
+  double new_area_fraction = 0;  // of the visible surface (render/enclosure.h), first seen by this view
+  double unseen_fraction = 0;    // of the visible surface, after this view
   double grazing_fraction = 0;
   // The same over the planner's region (editing: the scribbled texels); equal
   // to the above when the region is the whole surface.
@@ -71,6 +72,9 @@ class ViewPlanner {
   double unseen_fraction() const { return whole_.unseen_fraction(); }
   double grazing_fraction() const { return whole_.grazing_fraction(); }
   const SurfaceCoverage &coverage() const { return whole_; }  // per-sample states
+  // The surface no outside camera sees (issue 28); the fractions above are of the rest.
+  double enclosed_fraction() const { return outside_.enclosed_fraction; }
+  const OutsideVisibility &outside() const { return outside_; }
   bool has_region() const { return region_.has_value(); }
   double region_area_fraction() const { return region_ ? region_->region_area() : 1.0; }
 
@@ -89,7 +93,8 @@ class ViewPlanner {
   const Mesh &mesh_;
   MethodConfig config_;
   SurfaceSamples samples_;
-  SurfaceCoverage whole_;
+  OutsideVisibility outside_;
+  SurfaceCoverage whole_;  // over the visible surface
   std::optional<SurfaceCoverage> region_;
   std::vector<CoverageStep> steps_;
   struct Candidate {

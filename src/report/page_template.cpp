@@ -52,7 +52,7 @@ const char* page_script() {
   var D = JSON.parse(document.getElementById('report-data').textContent);
 
   // #view=AZ,POLAR,R (degrees, degrees, units: render/camera.h), &solo (the viewer alone,
-  // filling the window), &lit, &bg=RRGGBB.
+  // filling the window), &lit, &unlit, &bg=RRGGBB.
   var hash = {};
   location.hash.replace(/^#/, '').split('&').forEach(function (kv) {
     if (!kv) return;
@@ -123,7 +123,10 @@ const char* page_script() {
       document.body.dataset.status = 'ready';
     }
   }
-  var renderer, scene, camera, controls, mesh, wire, seams, markers, lit = 'lit' in hash;
+  // A mesh with no texture opens lit, in a clay colour: white and unlit on a white page it
+  // would show nothing (issue 28). &unlit turns that off.
+  var bare = !!D.mesh && !D.texture;
+  var renderer, scene, camera, controls, mesh, wire, seams, markers, lit = 'lit' in hash || (bare && !('unlit' in hash));
   var unlitMat, litMat;
   function render() { if (renderer) renderer.render(scene, camera); }
   if (!D.mesh) {
@@ -171,8 +174,9 @@ const char* page_script() {
     g.computeVertexNormals();
     // Colour management off: r111 passes texels through (LinearEncoding in and out), so the
     // unlit view shows the atlas values as `texture render` samples them.
-    unlitMat = new THREE.MeshBasicMaterial({color: 0xffffff, side: THREE.DoubleSide});
-    litMat = new THREE.MeshStandardMaterial({color: 0xffffff, side: THREE.DoubleSide, roughness: 0.8, metalness: 0});
+    var base = bare ? 0xb08d6a : 0xffffff;
+    unlitMat = new THREE.MeshBasicMaterial({color: base, side: THREE.DoubleSide});
+    litMat = new THREE.MeshStandardMaterial({color: base, side: THREE.DoubleSide, roughness: 0.8, metalness: 0});
     mesh = new THREE.Mesh(g, lit ? litMat : unlitMat);
     scene.add(mesh);
     scene.add(new THREE.AmbientLight(0xffffff, 0.45));

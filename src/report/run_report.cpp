@@ -141,13 +141,24 @@ void append_extra_views(const std::optional<json>& coverage, std::vector<PathVie
 json models_of(const std::optional<json>& run) {
   if (const json* m = first_key(run, {"models", "model"})) return *m;
   json models = json::object();
-  for (const auto& [key, name] : {std::pair{"depth_model", "depth"}, std::pair{"inpaint_model", "inpaint"}})
+  for (const auto& [key, name] :
+       {std::pair{"depth_model", "depth"}, std::pair{"inpaint_model", "inpaint"}, std::pair{"tiny_vae", "tiny VAE"}})
     if (const json* m = first_key(run, {key});
         m && !(m->is_object() && m->value("spec", "").empty() && m->value("folder", "").empty()))
       models[name] = *m;
   if (const json* c = first_key(run, {"concept"}); c && c->is_string() && !c->get<std::string>().empty())
     models["concept"] = *c;
   return models.empty() ? json() : models;
+}
+
+// The scheduler and steps, and the speed-ups of `--fast` when on (MethodConfig::diffusion).
+std::string sampling_text(const MethodConfig& c) {
+  std::string text = c.guide.scheduler + ", " + std::to_string(c.guide.num_inference_steps) + " steps";
+  if (c.diffusion.cache_interval > 1)
+    text += ", DeepCache: a full UNet pass every " + std::to_string(c.diffusion.cache_interval) + " steps (branch " +
+            std::to_string(c.diffusion.cache_branch) + ")";
+  if (c.diffusion.vae == "tiny") text += ", tiny VAE (TAESD)";
+  return text;
 }
 
 // RUN/coverage.json's totals in words ("" when it has none).
@@ -297,6 +308,7 @@ std::size_t write_run_report(const fs::path& run_dir, const Mesh* mesh_in, const
   if (const std::string command = command_text(run_json); !command.empty()) fact("command line", command);
   fact("views painted", std::to_string(painted) + " / " + std::to_string(total));
   fact("texture size", config.atlas.texture_size);
+  fact("sampling", sampling_text(config));
   data["highlights"] = std::move(highlights);
 
   json files = json::object();

@@ -182,7 +182,7 @@ TEST(PackFootprint, HalfTurnsNestRightTriangles) {
   const int res = 256, gutter = 2;
   atlas::pack_charts(charts, res, gutter);
   expect_apart(charts, res, gutter);
-  Mesh m;  // the atlas as a mesh, to measure it the way uvcheck.py does
+  Mesh m;  // the atlas as a mesh, to measure it the way atlas_check.py does
   for (const auto& c : charts) {
     const int base = static_cast<int>(m.uvs.size());
     for (const auto& p : c.points) {

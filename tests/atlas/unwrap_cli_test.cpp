@@ -1,5 +1,5 @@
 // `texture unwrap` end to end: the OBJ it writes is checked by the project's independent
-// checker /work/shared/tools/uvcheck.py, and the numbers the command prints must agree with it.
+// checker tests/tools/atlas_check.py, and the numbers the command prints must agree with it.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -16,7 +16,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// uvcheck.py needs numpy; Debian's python3 has it (a pyenv python3 on PATH may not).
+// atlas_check.py needs numpy; Debian's python3 has it (a pyenv python3 on PATH may not).
 std::string python_with_numpy() {
   for (const char* py : {"/usr/bin/python3", "python3"}) {
     const std::string cmd = std::string(py) + " -c 'import numpy' >/dev/null 2>&1";
@@ -38,8 +38,8 @@ TEST(UnwrapCli, AgreesWithTheIndependentChecker) {
   const fs::path dir = test::cgal_meshes_dir();
   TEXTURE_REQUIRE(!dir.empty(), "libcgal-demo data");
   const std::string py = python_with_numpy();
-  const fs::path checker = test::shared_dir() / "tools" / "uvcheck.py";
-  TEXTURE_REQUIRE(!py.empty() && fs::exists(checker), "python3-numpy or ../shared/tools/uvcheck.py");
+  TEXTURE_REQUIRE(!py.empty(), "python3-numpy");
+  const fs::path checker = test::tools_dir() / "atlas_check.py";
   const fs::path out = test::temp_dir("unwrap_cli") / "cow.obj";
   const auto r = test::run_cli("unwrap " + test::shell_quote((dir / "cow.off").string()) + " -o " +
                                test::shell_quote(out.string()) + " --json");
@@ -59,6 +59,27 @@ TEST(UnwrapCli, AgreesWithTheIndependentChecker) {
   EXPECT_NEAR(mine["overlap"].get<double>(), ref["overlap"].get<double>(), 1e-4);
   EXPECT_NEAR(mine["stretch_l2"].get<double>(), ref["stretch_l2"].get<double>(), 1e-5);
   EXPECT_NEAR(mine["stretch_max_p99"].get<double>(), ref["stretch_max_p99"].get<double>(), 1e-4);
+}
+
+// The checker itself sees what it is there to catch: a triangle folded back over its chart's
+// neighbour (one of the chart's two windings, and texels under both), a face without UVs, and
+// an out-of-range UV that no face uses (not counted).
+TEST(AtlasChecker, SeesFoldsOverlapsAndFacesWithoutUvs) {
+  const std::string py = python_with_numpy();
+  TEXTURE_REQUIRE(!py.empty(), "python3-numpy");
+  const fs::path obj = test::temp_dir("atlas_checker") / "folded.obj";
+  std::ofstream(obj) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n"
+                        "vt 0.1 0.1\nvt 0.9 0.1\nvt 0.1 0.9\nvt 0.3 0.3\nvt 1.5 0.5\n"
+                        "f 1/1 2/2 3/3\nf 2/2 4/4 3/3\nf 1 2 4\n";
+  const auto j = nlohmann::json::parse(
+      run_and_capture(py + " " + test::shell_quote((test::tools_dir() / "atlas_check.py").string()) + " " +
+                      test::shell_quote(obj.string()) + " 64"));
+  EXPECT_EQ(j["faces"].get<int>(), 3);
+  EXPECT_DOUBLE_EQ(j["uv_faces"].get<double>(), 2.0 / 3.0);
+  EXPECT_EQ(j["charts"].get<int>(), 1);
+  EXPECT_DOUBLE_EQ(j["flipped"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(j["out_of_range"].get<double>(), 0.0);
+  EXPECT_GT(j["overlap"].get<double>(), 0.05);
 }
 
 TEST(UnwrapCli, KeepsOwnUvsUnlessReunwrap) {

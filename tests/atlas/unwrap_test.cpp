@@ -1,7 +1,7 @@
 // Invariants of the UV unwrap (issue 4) on procedural meshes that exercise the real-world mess
 // (several parts, holes, non-manifold edges and vertices, degenerate, duplicated and very thin
 // faces) and on a few of Debian's CGAL meshes. The atlas metrics come from measure_atlas,
-// which tests/cli/unwrap_cli_test.cpp checks against the independent uvcheck.py.
+// which tests/atlas/unwrap_cli_test.cpp checks against the independent tests/tools/atlas_check.py.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -30,7 +31,8 @@ inline double atol_of(const SafetensorsFile& f, const std::string& name) {
 // `texture debug run COMPONENT --model MODEL --case CASE -o OUT`, then every output in float32
 // within the case's atol.
 inline void check_debug_run(const std::string& component, const std::filesystem::path& model,
-                            const std::filesystem::path& case_path, const std::vector<std::string>& outputs) {
+                            const std::filesystem::path& case_path, const std::vector<std::string>& outputs,
+                            const std::map<std::string, double>& atol_scale = {}) {
   const auto out = temp_dir("cli_debug_run_" + component) / "out.safetensors";
   const auto r = run_cli("debug run " + component + " --model " + shell_quote(model.string()) + " --case " +
                          shell_quote(case_path.string()) + " -o " + shell_quote(out.string()));
@@ -40,7 +42,9 @@ inline void check_debug_run(const std::string& component, const std::filesystem:
   for (const auto& name : outputs) {
     ASSERT_NE(got->find(name), nullptr) << name;
     EXPECT_EQ(got->get(name).dtype, DType::F32);
-    EXPECT_LE(max_abs_diff(got->get(name), expected->get(name)), atol_of(*expected, name)) << component << " " << name;
+    EXPECT_LE(max_abs_diff(got->get(name), expected->get(name)),
+              (atol_scale.count(name) ? atol_scale.at(name) : 1.0) * atol_of(*expected, name))
+        << component << " " << name;
   }
 }
 

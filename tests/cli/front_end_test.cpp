@@ -34,7 +34,7 @@ std::string section(const std::string &help, const std::string &title) {
   return at == std::string::npos ? std::string() : help.substr(at);
 }
 
-std::string network_binary() { return (fs::path(TEXTURE_CLI).parent_path() / "texture-nn").string(); }
+std::string network_binary() { return (test::cli_path().parent_path() / "texture-nn").string(); }
 
 std::string run_capture(const std::string &cmd) {
   std::string out;
@@ -66,7 +66,7 @@ TEST(FrontEnd, LightCommandsDoNotLoadLibtorch) {
 }
 
 TEST(FrontEnd, ElfNeedsNoLibtorch) {
-  const std::string dynamic = run_capture("readelf -d " + shell_quote(TEXTURE_CLI) + " 2>&1");
+  const std::string dynamic = run_capture("readelf -d " + shell_quote(test::cli_path().string()) + " 2>&1");
   ASSERT_NE(dynamic.find("(NEEDED)"), std::string::npos) << "readelf (binutils) missing?\n" << dynamic;
   EXPECT_EQ(dynamic.find("libtorch"), std::string::npos) << dynamic;
   EXPECT_EQ(dynamic.find("libc10"), std::string::npos) << dynamic;

@@ -58,22 +58,22 @@ TEST(LearnCli, LearnsAConceptAndPaintsAnotherMeshWithIt) {
   const auto dir = test::temp_dir("learn_cli_concept");
   const Image texture = checker_texture();
   save_obj((dir / "source.obj").string(), uv_sphere(10, 20), &texture);
-  const fs::path concept = dir / "concept";
-  const std::string learn = "learn " + shell_quote((dir / "source.obj").string()) + " -o " + shell_quote(concept.string()) +
+  const fs::path learned = dir / "concept";
+  const std::string learn = "learn " + shell_quote((dir / "source.obj").string()) + " -o " + shell_quote(learned.string()) +
                             depth_model_arg() + " --images-per-direction 1 --seed 3 --checkpoint-every 2 --config " +
                             shell_quote(small_learn_config(dir).string()) + " -q";
   const auto r = test::run_cli(learn + " --steps 2", 300);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"concept.json", "learned_embeds.safetensors", "unet/config.json",
                         "unet/diffusion_pytorch_model.safetensors", "training/optimizer.pt", "training/state.json"})
-    EXPECT_TRUE(fs::is_regular_file(concept / f)) << f;
+    EXPECT_TRUE(fs::is_regular_file(learned / f)) << f;
   // --resume continues to the new total.
   const auto resumed = test::run_cli("learn " + shell_quote((dir / "source.obj").string()) + " -o " +
-                                         shell_quote(concept.string()) + " --resume --steps 3 -q --config " +
+                                         shell_quote(learned.string()) + " --resume --steps 3 -q --config " +
                                          shell_quote(small_learn_config(dir).string()) + " --images-per-direction 1",
                                      300);
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
-  const auto manifest = nlohmann::json::parse(test::read_text(concept / "concept.json"));
+  const auto manifest = nlohmann::json::parse(test::read_text(learned / "concept.json"));
   EXPECT_EQ(manifest["format"], "texture.cpp-concept");
   EXPECT_EQ(manifest["training_steps"], 3);
   ASSERT_EQ(manifest["tokens"].size(), 7u);
@@ -83,14 +83,14 @@ TEST(LearnCli, LearnsAConceptAndPaintsAnotherMeshWithIt) {
   const auto run = dir / "run";
   const auto paint = test::run_cli("paint " + shell_quote((dir / "target.obj").string()) + " -o " +
                                        shell_quote(run.string()) + test::tiny_model_args() + " --concept " +
-                                       shell_quote(concept.string()) + " --prompt 'a <D_v> photo of a <S_texture>'" +
+                                       shell_quote(learned.string()) + " --prompt 'a <D_v> photo of a <S_texture>'" +
                                        " --config " + shell_quote(test::fast_paint_config(dir).string()) +
                                        " --views '0,60,1.4;180,60,1.4' --turntable-frames 0",
                                    600);
   ASSERT_EQ(paint.exit_code, 0) << paint.err;
   EXPECT_TRUE(fs::is_regular_file(run / "mesh.glb"));
   // The model summary names the concept folder and its 7 tokens.
-  EXPECT_NE(paint.err.find(concept.string() + ": 7 tokens"), std::string::npos) << paint.err;
+  EXPECT_NE(paint.err.find(learned.string() + ": 7 tokens"), std::string::npos) << paint.err;
 
   // A folder that is not a concept: one line, exit 1.
   const auto bad = test::run_cli("paint " + shell_quote((dir / "target.obj").string()) + " -o " +

@@ -44,45 +44,45 @@ std::string last_line(const std::string& err) {
   return nl == std::string::npos ? trimmed : trimmed.substr(nl + 1);
 }
 
-void expect_one_line_error(const test::CliResult& r, const std::string& what, const fs::path& concept) {
+void expect_one_line_error(const test::CliResult& r, const std::string& what, const fs::path& learned) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;  // one line
   EXPECT_NE(r.err.find("error: "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(concept)) << concept;
+  EXPECT_FALSE(fs::exists(learned)) << learned;
 }
 
 TEST(LearnPhotosCli, BadPhotoInputsAreOneLineErrors) {
   const auto dir = test::temp_dir("learn_photos_bad");
-  const fs::path concept = dir / "concept";
-  const std::string learn = "learn -o " + shell_quote(concept.string()) + depth_model_arg() + " --steps 1 --images ";
+  const fs::path learned = dir / "concept";
+  const std::string learn = "learn -o " + shell_quote(learned.string()) + depth_model_arg() + " --steps 1 --images ";
 
   fs::create_directories(dir / "no_images");
   std::ofstream(dir / "no_images" / "readme.txt") << "not a photo\n";
   expect_one_line_error(test::run_cli(learn + shell_quote((dir / "no_images").string())), "no PNG or JPEG images",
-                        concept);
+                        learned);
 
   std::ofstream(dir / "broken.png") << "definitely not a PNG";
   expect_one_line_error(test::run_cli(learn + shell_quote((dir / "broken.png").string())),
-                        "broken.png: not a readable image", concept);
+                        "broken.png: not a readable image", learned);
 
   save_png((dir / "tiny.png").string(), disc_photo(12, true));
   expect_one_line_error(test::run_cli(learn + shell_quote((dir / "tiny.png").string())), "is too small for a photo",
-                        concept);
+                        learned);
 
   save_png((dir / "opaque.png").string(), disc_photo(64, false));
-  expect_one_line_error(test::run_cli(learn + shell_quote((dir / "opaque.png").string())), "--saliency-model", concept);
+  expect_one_line_error(test::run_cli(learn + shell_quote((dir / "opaque.png").string())), "--saliency-model", learned);
 
   // A mesh and photos at once, or neither.
   expect_one_line_error(test::run_cli("learn mesh.obj --images " + shell_quote((dir / "opaque.png").string()) + " -o " +
-                                      shell_quote(concept.string()) + depth_model_arg()),
-                        "either a textured MESH or --images", concept);
-  expect_one_line_error(test::run_cli("learn -o " + shell_quote(concept.string()) + depth_model_arg()),
-                        "either a textured MESH", concept);
+                                      shell_quote(learned.string()) + depth_model_arg()),
+                        "either a textured MESH or --images", learned);
+  expect_one_line_error(test::run_cli("learn -o " + shell_quote(learned.string()) + depth_model_arg()),
+                        "either a textured MESH", learned);
   // A direction label that names no photo.
   save_png((dir / "cut.png").string(), disc_photo(64, true));
   expect_one_line_error(test::run_cli(learn + shell_quote((dir / "cut.png").string()) + " --direction front=other.png"),
-                        "no photo 'other.png'", concept);
+                        "no photo 'other.png'", learned);
 }
 
 TEST(LearnPhotosCli, EmptyMasksAreSkippedWithAWarningAndNoneLeftIsAnError) {
@@ -93,9 +93,9 @@ TEST(LearnPhotosCli, EmptyMasksAreSkippedWithAWarningAndNoneLeftIsAnError) {
     save_png((dir / "photos" / (std::string(name) + ".png")).string(), disc_photo(64, false));
     save_png((dir / "masks" / (std::string(name) + ".png")).string(), Image(64, 64, 1, 0.f));  // all black
   }
-  const fs::path concept = dir / "concept";
+  const fs::path learned = dir / "concept";
   const auto r = test::run_cli("learn --images " + shell_quote((dir / "photos").string()) + " --masks " +
-                               shell_quote((dir / "masks").string()) + " -o " + shell_quote(concept.string()) +
+                               shell_quote((dir / "masks").string()) + " -o " + shell_quote(learned.string()) +
                                depth_model_arg() + " --steps 1");
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("warning: " + (dir / "photos" / "a.png").string() + ": skipped, its object mask (mask file"),
@@ -103,7 +103,7 @@ TEST(LearnPhotosCli, EmptyMasksAreSkippedWithAWarningAndNoneLeftIsAnError) {
       << r.err;
   EXPECT_NE(r.err.find("b.png: skipped"), std::string::npos) << r.err;
   EXPECT_EQ(last_line(r.err).rfind("error: no usable photo", 0), 0u) << r.err;
-  EXPECT_FALSE(fs::exists(concept));
+  EXPECT_FALSE(fs::exists(learned));
 
   // `texture dataset --images` reads the photos the same way, and needs a depth
   // estimator.
@@ -154,29 +154,29 @@ TEST(LearnPhotosCli, LearnsAConceptFromPhotosAndPaintsACgalMeshWithIt) {
   if (test::cgal_meshes_dir().empty()) GTEST_SKIP() << "libcgal-demo data missing (apt install libcgal-demo)";
   const auto dir = test::temp_dir("learn_photos_concept");
   const fs::path photos = write_photos(dir);
-  const fs::path concept = dir / "concept";
+  const fs::path learned = dir / "concept";
   const std::string common = " --masks " + shell_quote((dir / "masks").string()) + depth_model_arg() + estimator_arg() +
                              " --config " + shell_quote(small_photo_config(dir).string()) + " --seed 4 -q";
   const auto r = test::run_cli(
-      "learn --images " + shell_quote(photos.string()) + " -o " + shell_quote(concept.string()) + common + " --steps 2",
+      "learn --images " + shell_quote(photos.string()) + " -o " + shell_quote(learned.string()) + common + " --steps 2",
       600);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  auto manifest = nlohmann::json::parse(test::read_text(concept / "concept.json"));
+  auto manifest = nlohmann::json::parse(test::read_text(learned / "concept.json"));
   ASSERT_EQ(manifest["tokens"].size(), 1u);  // unlabelled photos: the texture token only
   EXPECT_EQ(manifest["tokens"][0]["token"], "<S_texture>");
   EXPECT_EQ(manifest["tokens"][0]["role"], "texture");
   EXPECT_EQ(manifest["training_steps"], 2);
   const auto resumed = test::run_cli("learn --images " + shell_quote(photos.string()) + " -o " +
-                                         shell_quote(concept.string()) + common + " --resume --steps 3",
+                                         shell_quote(learned.string()) + common + " --resume --steps 3",
                                      600);
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
-  manifest = nlohmann::json::parse(test::read_text(concept / "concept.json"));
+  manifest = nlohmann::json::parse(test::read_text(learned / "concept.json"));
   EXPECT_EQ(manifest["training_steps"], 3);
 
   const fs::path run = dir / "run";
   const auto paint = test::run_cli("paint " + shell_quote((test::cgal_meshes_dir() / "elephant.off").string()) +
                                        " -o " + shell_quote(run.string()) + test::tiny_model_args() + " --concept " +
-                                       shell_quote(concept.string()) + " --prompt 'a <D_v> photo of a <S_texture>'" +
+                                       shell_quote(learned.string()) + " --prompt 'a <D_v> photo of a <S_texture>'" +
                                        " --config " + shell_quote(test::fast_paint_config(dir).string()) +
                                        " --views '0,60,1.4;180,60,1.4' --turntable-frames 0",
                                    600);
@@ -219,15 +219,15 @@ TEST(LearnPhotosCli, PhotoConceptHasAReportListingThePhotosUpright) {
   for (int y = 24; y < 72; ++y)
     for (int x = 16; x < 48; ++x) mask.at(x, y) = 1.f;
   save_png((dir / "masks" / "turned.png").string(), mask);
-  const fs::path concept = dir / "concept";
+  const fs::path learned = dir / "concept";
   const auto r =
-      test::run_cli("learn --images " + shell_quote(photos.string()) + " -o " + shell_quote(concept.string()) +
+      test::run_cli("learn --images " + shell_quote(photos.string()) + " -o " + shell_quote(learned.string()) +
                         " --masks " + shell_quote((dir / "masks").string()) + depth_model_arg() + estimator_arg() +
                         " --config " + shell_quote(small_photo_config(dir).string()) + " --steps 2 -q",
                     600);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  ASSERT_TRUE(fs::is_regular_file(concept / "report.html"));
-  const auto data = page_data(concept / "report.html");
+  ASSERT_TRUE(fs::is_regular_file(learned / "report.html"));
+  const auto data = page_data(learned / "report.html");
   const auto& learn = data.at("learn");
   ASSERT_EQ(learn.at("photos").size(), 5u);
   std::map<std::string, nlohmann::json> by_file;
@@ -240,7 +240,7 @@ TEST(LearnPhotosCli, PhotoConceptHasAReportListingThePhotosUpright) {
   EXPECT_EQ(by_file["cut0.png"]["mask"], "alpha");
   EXPECT_EQ(learn.at("images").size(), 1u);  // the contact sheet
   EXPECT_EQ(learn.at("losses").at("step"), nlohmann::json({0, 1}));
-  const Image sheet = load_image_rgb((concept / "training" / "contact_sheet.png").string());
+  const Image sheet = load_image_rgb((learned / "training" / "contact_sheet.png").string());
   EXPECT_EQ(sheet.width, 5 * 128);  // one tile per photo
 }
 
@@ -294,21 +294,55 @@ TEST(LearnPhotosCli, DatasetIsDeterministicAndFollowsTheMasks) {
 TEST(LearnPhotosCli, ModelFoldersOfTheWrongKindAreOneLineErrors) {
   const auto dir = test::temp_dir("learn_photos_models_bad");
   const fs::path photos = write_photos(dir);
-  const fs::path concept = dir / "concept";
-  const std::string learn = "learn --images " + shell_quote(photos.string()) + " -o " + shell_quote(concept.string()) +
+  const fs::path learned = dir / "concept";
+  const std::string learn = "learn --images " + shell_quote(photos.string()) + " -o " + shell_quote(learned.string()) +
                             depth_model_arg() + " --steps 1 -q --config " +
                             shell_quote(small_photo_config(dir).string());
-  // The tiny depth pipeline has no depth_estimator/: the default estimator is missing.
-  expect_one_line_error(test::run_cli(learn + " --masks " + shell_quote((dir / "masks").string())),
-                        "is a diffusers pipeline without depth_estimator/", concept);
+  // A depth pipeline without depth_estimator/: the default estimator is missing.
+  const fs::path bare = dir / "bare-depth";
+  fs::copy(test::cli_tiny_models_dir() / "depth", bare, fs::copy_options::recursive);
+  fs::remove_all(bare / "depth_estimator");
+  expect_one_line_error(test::run_cli("learn --images " + shell_quote(photos.string()) + " -o " +
+                                      shell_quote(learned.string()) + " --depth-model " + shell_quote(bare.string()) +
+                                      " --steps 1 -q --masks " + shell_quote((dir / "masks").string())),
+                        "is a diffusers pipeline without depth_estimator/", learned);
   // A diffusion pipeline is not a DPT, a DPT is not a U2-Net.
   expect_one_line_error(
       test::run_cli(learn + " --masks " + shell_quote((dir / "masks").string()) + " --depth-estimator " +
                     shell_quote((test::cli_tiny_models_dir() / "inpaint").string())),
-      "without depth_estimator/", concept);
+      "without depth_estimator/", learned);
   expect_one_line_error(test::run_cli(learn + estimator_arg() + " --saliency-model " +
                                       shell_quote((tiny_photo_models() / "dpt").string())),
-                        "not a U^2-Net checkpoint", concept);
+                        "not a U^2-Net checkpoint", learned);
+}
+
+// make-tiny-model --kind depth writes the folders stabilityai/stable-diffusion-2-depth has
+// beside its UNet (depth_estimator/: a DPT-hybrid, feature_extractor/: its preprocessing), so
+// `learn --images` with the depth model alone finds its depth estimator.
+TEST(LearnPhotosCli, TheTinyDepthPipelineHasItsDepthEstimator) {
+  const fs::path depth = test::cli_tiny_models_dir() / "depth";
+  for (const char* file : {"depth_estimator/config.json", "depth_estimator/model.safetensors",
+                           "feature_extractor/preprocessor_config.json"})
+    EXPECT_TRUE(fs::is_regular_file(depth / file)) << file;
+  const auto index = nlohmann::json::parse(test::read_text(depth / "model_index.json"));
+  EXPECT_EQ(index["depth_estimator"], nlohmann::json({"transformers", "DPTForDepthEstimation"}));
+  EXPECT_EQ(index["feature_extractor"], nlohmann::json({"transformers", "DPTFeatureExtractor"}));
+  const auto dpt = nlohmann::json::parse(test::read_text(depth / "depth_estimator" / "config.json"));
+  EXPECT_TRUE(dpt.value("is_hybrid", false)) << dpt.dump();
+  const auto extractor =
+      nlohmann::json::parse(test::read_text(depth / "feature_extractor" / "preprocessor_config.json"));
+  EXPECT_EQ(extractor["size"], dpt["image_size"]);
+
+  const auto dir = test::temp_dir("learn_photos_pipeline_estimator");
+  const fs::path photos = write_photos(dir);
+  const fs::path learned = dir / "concept";
+  const auto r =
+      test::run_cli("learn --images " + shell_quote(photos.string()) + " -o " + shell_quote(learned.string()) +
+                        " --masks " + shell_quote((dir / "masks").string()) + depth_model_arg() + " --config " +
+                        shell_quote(small_photo_config(dir).string()) + " --steps 1 -q",
+                    600);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(test::read_text(learned / "concept.json"))["training_steps"], 1);
 }
 
 }  // namespace

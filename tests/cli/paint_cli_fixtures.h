@@ -3,7 +3,10 @@
 // No libtorch here: the binary makes the models (`texture make-tiny-model`).
 #pragma once
 
+#include <fcntl.h>
+#include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -52,8 +55,8 @@ inline const std::filesystem::path& cli_tiny_models_dir() {
   static std::filesystem::path dir;
   std::call_once(once, [] {
     namespace fs = std::filesystem;
-    const auto stamp = fs::last_write_time(TEXTURE_CLI).time_since_epoch().count();
-    dir = fs::path(TEXTURE_BINARY_DIR) / "test-tmp" / ("cli-tiny-models-" + std::to_string(stamp));
+    const auto stamp = fs::last_write_time(test::cli_path()).time_since_epoch().count();
+    dir = test::binary_dir() / "test-tmp" / ("cli-tiny-models-" + std::to_string(stamp));
     if (fs::exists(dir / "inpaint" / "model_index.json")) return;
     const fs::path mine = temp_dir("cli-tiny-models-making");
     const auto depth = run_cli("make-tiny-model --kind depth " + shell_quote((mine / "depth").string()));
@@ -97,6 +100,24 @@ inline std::pair<int, std::string> validate_gltf(const std::filesystem::path& fi
                           shell_quote(file.string()) + " >" + shell_quote(out.string()) + " 2>&1";
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_text(out)};
+}
+
+// Starts `texture ARGS...` as a child process (stdout/stderr to `log`); returns its pid.
+inline pid_t spawn_cli(const std::vector<std::string>& args, const std::filesystem::path& log) {
+  std::vector<std::string> argv_s = {test::cli_path().string()};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  return rc == 0 ? pid : -1;
 }
 
 }  // namespace texture::test

@@ -105,24 +105,6 @@ INSTANTIATE_TEST_SUITE_P(Cgal, PaintCgalMesh,
                                            MeshCase{"bunny00", "0,60,1.5;120,60,1.5;240,60,1.5", 3}),
                          [](const auto& info) { return std::string(info.param.mesh); });
 
-// Starts `texture ARGS...` as a child process (stdout/stderr to `log`); returns its pid.
-pid_t spawn_cli(const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<std::string> argv_s = {TEXTURE_CLI};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  return rc == 0 ? pid : -1;
-}
-
 float max_abs_diff(const Image& a, const Image& b) {
   if (a.data.size() != b.data.size()) return INFINITY;
   float m = 0.f;
@@ -150,7 +132,7 @@ TEST(PaintCli, SigkillAfterViewThreeLeavesAConsistentFolderAndResumeMatches) {
   const fs::path killed = dir / "killed";
   std::vector<std::string> args = {"paint", mesh, "-o", killed.string()};
   args.insert(args.end(), common.begin(), common.end());
-  const pid_t pid = spawn_cli(args, dir / "killed.log");
+  const pid_t pid = test::spawn_cli(args, dir / "killed.log");
   ASSERT_GT(pid, 0);
   int killed_at = -1, read_errors = 0;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(300);

@@ -23,8 +23,10 @@ fs::path fixture(const std::string& name) { return test::reference_dir() / "dept
 TEST(PhotoNetworksCli, DebugRunDepthEstimatorMatchesTheCases) {
   test::check_debug_run("depth-estimator", fixture("dpt_hybrid"), fixture("dpt_hybrid") / "case_2x64x64.safetensors",
                   {"predicted_depth", "depth_map"});
+  // depth_map's atol doubled: the normalised map of the random fixture's flat depth
+  // (tests/diffusion/depth_estimator_test.cpp, kDepthMapCpuScale).
   test::check_debug_run("depth-estimator", fixture("dpt_plain"), fixture("dpt_plain") / "case_1x96x96.safetensors",
-                  {"predicted_depth", "depth_map"});
+                        {"predicted_depth", "depth_map"}, {{"depth_map", 2.0}});
 }
 
 TEST(PhotoNetworksCli, DebugRunSaliencyMatchesTheCase) {

@@ -148,17 +148,17 @@ TEST(RunStateCli, ConceptPaintsWithItsRecordedBaseModel) {
   for (int i = 0; i < 16 * 16; ++i) texture.data[i * 3] = (i / 4) % 2 ? 0.9f : 0.1f;
   save_obj((dir / "source.obj").string(), test::uv_sphere(8, 16), &texture);
   save_obj((dir / "target.obj").string(), test::uv_sphere(8, 16), nullptr);
-  const fs::path concept = dir / "concept", depth = test::cli_tiny_models_dir() / "depth";
+  const fs::path learned = dir / "concept", depth = test::cli_tiny_models_dir() / "depth";
   const auto learn =
-      test::run_cli("learn " + q(dir / "source.obj") + " -o " + q(concept) + " --depth-model " + q(depth) +
+      test::run_cli("learn " + q(dir / "source.obj") + " -o " + q(learned) + " --depth-model " + q(depth) +
                         " --images-per-direction 1 --steps 1 -q --config " + q(small_learn_config(dir)),
                     300);
   ASSERT_EQ(learn.exit_code, 0) << learn.err;
-  const json c = read_json(concept / "concept.json");
+  const json c = read_json(learned / "concept.json");
   EXPECT_EQ(c["base_model_folder"], canonical_path(depth));
   EXPECT_FALSE(c.value("base_model_weights_hash", "").empty());
 
-  const std::string paint = "paint " + q(dir / "target.obj") + " --concept " + q(concept) +
+  const std::string paint = "paint " + q(dir / "target.obj") + " --concept " + q(learned) +
                             " --prompt 'a <D_v> photo of a <S_texture>' --config " + q(test::fast_paint_config(dir)) +
                             " --inpaint-model " + q(test::cli_tiny_models_dir() / "inpaint") + " --stop-after 0 -q -o ";
   const auto r = test::run_cli(paint + q(dir / "run"), 300);
@@ -182,7 +182,7 @@ TEST(RunStateCli, ConceptPaintsWithItsRecordedBaseModel) {
   json stripped = c;
   stripped.erase("base_model_folder");
   stripped.erase("base_model_weights_hash");
-  test::write_text(concept / "concept.json", stripped.dump(2));
+  test::write_text(learned / "concept.json", stripped.dump(2));
   ::setenv("HF_HUB_CACHE", (dir / "empty-cache").c_str(), 1);
   const auto old = test::run_cli(paint + q(dir / "run4"));
   ::unsetenv("HF_HUB_CACHE");

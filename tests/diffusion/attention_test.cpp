@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "diffusion/attention.h"
 #include "diffusion/runtime.h"
+#include "support/test_support.h"
 
 namespace texture::diffusion {
 namespace {
@@ -59,7 +60,8 @@ TEST(Attention, Bfloat16TiledIsWithinBfloat16Rounding) {
     EXPECT_EQ(tiled.scalar_type(), at::kBFloat16);
     const double err = max_diff(tiled, exact);
     // No worse than diffusers' own bf16 computation (scores and softmax in bf16).
-    EXPECT_LE(err, std::max(ref_err, 0.02)) << t.query_block << "x" << t.key_block << " reference bf16 " << ref_err;
+    EXPECT_LE(err, std::max(ref_err, 0.02) * test::bf16_error_scale())
+        << t.query_block << "x" << t.key_block << " reference bf16 " << ref_err;
   }
 }
 

@@ -334,7 +334,8 @@ TEST(GradientCheckpointing, RecomputationRunsUnderTheForwardsAutocast) {
   // caches weight casts only with grad, so the two forwards round differently).
   const float scale = max_abs(plain16.sample_grad);
   const float to_bf16 = max_abs(ckpt16.sample_grad - plain16.sample_grad);
-  EXPECT_LT(to_bf16, 5e-2f * scale) << "bf16 checkpointed vs plain bf16, relative " << to_bf16 / scale;
+  EXPECT_LT(to_bf16, 5e-2f * test::bf16_error_scale() * scale)
+      << "bf16 checkpointed vs plain bf16, relative " << to_bf16 / scale;
   EXPECT_FALSE(autocast_enabled());
 }
 

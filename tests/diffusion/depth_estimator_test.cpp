@@ -22,6 +22,11 @@ namespace fs = std::filesystem;
 // bf16 predicted_depth vs the float32 reference, relative to the largest |value|: measured
 // 5.2e-3 (hybrid) and 1.5e-2 (plain) on these cases (docs/PERFORMANCE.md); the bound leaves headroom.
 constexpr double kBf16RelativeTolerance = 5e-2;
+// The fixtures' depth_map atol was met where they were made; the min-max normalisation of the
+// random fixtures' nearly flat depth stretches the float32 rounding of another CPU's
+// vectorised kernels: 1.24e-3 against 1e-3 on dpt_plain/case_1x96x96 (AVX2, 2026-12-22),
+// with predicted_depth itself within 6e-9.
+constexpr double kDepthMapCpuScale = 2.0;
 
 fs::path fixture(const std::string& name) { return test::reference_dir() / "depth_saliency" / name; }
 
@@ -41,15 +46,15 @@ void expect_case(const std::string& model, const std::string& case_name, const s
     const auto expected = cs.tensor(name);
     const double err = max_abs_diff(got, expected);
     if (dtype == "fp32") {
-      const double atol = cs.atol(name);
+      const double atol = cs.atol(name) * (name == "depth_map" ? kDepthMapCpuScale : 1.0);
       ASSERT_GT(atol, 0) << name;
       EXPECT_LE(err, atol) << model << "/" << case_name << " " << name;
     } else if (name == "predicted_depth") {
       // Only the network output is bounded in bf16: the random fixtures' depth varies by a few
       // percent of its magnitude, so the min-max of depth_map stretches bf16 rounding over
       // [-1, 1] (measured 1.2-1.7); a real estimator's depth spans its range.
-      EXPECT_LE(err, kBf16RelativeTolerance * expected.abs().max().item<double>()) << model << "/" << case_name << " "
-                                                                                 << name;
+      EXPECT_LE(err, kBf16RelativeTolerance * test::bf16_error_scale() * expected.abs().max().item<double>())
+          << model << "/" << case_name << " " << name;
     }
     std::printf("%s/%s %s %s: max |error| %.3g (max |value| %.3g)\n", model.c_str(), case_name.c_str(), dtype.c_str(),
                 name.c_str(), err, expected.abs().max().item<double>());

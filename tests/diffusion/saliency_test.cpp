@@ -43,16 +43,14 @@ void expect_case(const std::string& case_name, const std::string& dtype) {
       ASSERT_GT(atol, 0) << name;
       EXPECT_LE(err, atol) << case_name << " " << name;
     } else {
-      EXPECT_LE(err, kBf16Tolerance) << case_name << " " << name;
+      EXPECT_LE(err, kBf16Tolerance * test::bf16_error_scale()) << case_name << " " << name;
     }
     std::printf("u2netp/%s %s %s: max |error| %.3g\n", case_name.c_str(), dtype.c_str(), name.c_str(), err);
   }
 }
 
-TEST(SaliencyTest, U2NetPMatchesReferenceFp32) {
-  expect_case("case_160x224", "fp32");
-  expect_case("case_320x320", "fp32");
-}
+// (The fixture set's case_320x320 is not in the repository: the same graph at 12 MB.)
+TEST(SaliencyTest, U2NetPMatchesReferenceFp32) { expect_case("case_160x224", "fp32"); }
 
 TEST(SaliencyTest, U2NetPBf16WithinMeasuredBound) { expect_case("case_160x224", "bf16"); }
 

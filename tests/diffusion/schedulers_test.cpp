@@ -1,4 +1,4 @@
-// Schedulers against ../shared/reference/schedulers: the float32 beta schedule, add_noise,
+// Schedulers against tests/fixtures/reference/schedulers: the float32 beta schedule, add_noise,
 // DDIM / PNDM / DPM-Solver++ rollouts (whole sequences, since PNDM and DPM keep a history),
 // DPM's sigmas, and the two JSON tables (timestep spacings, img2img start timesteps).
 #include "diffusion/schedulers.h"

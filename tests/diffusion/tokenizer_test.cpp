@@ -1,4 +1,4 @@
-// CLIP tokenizer against ../shared/reference/tokenizer/token_vectors.json: all 34 strings in
+// CLIP tokenizer against tests/fixtures/reference/tokenizer/token_vectors.json: all 34 strings in
 // every mode the file gives (OpenAI SimpleTokenizer, transformers SD2 and SD1 configurations),
 // from the OpenAI gz vocabulary and from a Hugging Face vocab.json + merges.txt folder.
 #include "diffusion/tokenizer.h"

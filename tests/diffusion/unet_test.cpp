@@ -86,7 +86,8 @@ TEST_P(UNetFixture, Bfloat16StaysWithinTheMeasuredTolerance) {
     const auto out = run_case(unet, cs, at::kBFloat16);
     const double scale = expected.abs().max().item<double>();
     const double err = max_abs_diff(out, expected);
-    EXPECT_LE(err, kBf16RelativeTolerance * scale) << kind << "/" << name << " relative " << err / scale;
+    EXPECT_LE(err, kBf16RelativeTolerance * test::bf16_error_scale() * scale)
+        << kind << "/" << name << " relative " << err / scale;
     // And it is not float32 in disguise: bf16 rounding must show.
     EXPECT_GT(err, 1e-5) << kind << "/" << name;
   }

@@ -44,7 +44,8 @@ void expect_encode_case(AutoencoderKL& vae, const std::string& name, c10::Scalar
       ASSERT_GT(atol, 0) << key;
       EXPECT_LE(err, atol) << name << " " << key;
     } else {
-      EXPECT_LE(err, kBf16RelativeTolerance * expected.abs().max().item<double>()) << name << " " << key;
+      EXPECT_LE(err, kBf16RelativeTolerance * test::bf16_error_scale() * expected.abs().max().item<double>())
+          << name << " " << key;
     }
   }
 }
@@ -58,7 +59,7 @@ void expect_decode_case(AutoencoderKL& vae, const std::string& name, c10::Scalar
   if (dtype == at::kFloat)
     EXPECT_LE(err, cs.atol("image")) << name;
   else
-    EXPECT_LE(err, kBf16RelativeTolerance * expected.abs().max().item<double>()) << name;
+    EXPECT_LE(err, kBf16RelativeTolerance * test::bf16_error_scale() * expected.abs().max().item<double>()) << name;
 }
 
 TEST(VAE, Float32MatchesEveryCase) {

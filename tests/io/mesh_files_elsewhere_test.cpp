@@ -309,5 +309,100 @@ TEST(MeshFilesElsewhere, GltfImageUrisOutsideTheModelFolderAreRefused) {
       << error_of((dir / "m.gltf").string());
 }
 
+// ---------------------------------------------------------------- two files of Debian's
+// assimp-testmodels: glTF 1.0 with a numeric version, a GLB version 1 shorter than its header
+
+std::vector<std::string> notes_of(const std::filesystem::path& file) {
+  const std::string bytes = test::read_whole(file);
+  MeshNotes notes;
+  prevalidate_mesh_file(file.string(), file.extension().string(), std::vector<std::uint8_t>(bytes.begin(), bytes.end()),
+                        {}, &notes);
+  return notes;
+}
+
+const fs::path kTestModels = "/usr/share/assimp/models/glTF";
+
+TEST(MeshFilesElsewhere, AssimpTestModelsCesiumMilkTruckWithNumericVersionLoads) {
+  const fs::path truck = kTestModels / "CesiumMilkTruck" / "CesiumMilkTruck.gltf";
+  TEXTURE_REQUIRE(fs::exists(truck), "assimp-testmodels");
+  ASSERT_NE(test::read_whole(truck).find("\"version\": 1\n"), std::string::npos) << "the file is not the one expected";
+  try {
+    const Mesh m = load_mesh(truck.string());
+    EXPECT_GT(m.faces.size(), 1000u);
+    EXPECT_TRUE(m.has_uvs());
+  } catch (const Error& e) {
+    ADD_FAILURE() << "refused: " << e.what();
+  }
+}
+
+// The file lacks 33 bytes, lost inside its first shader: the geometry lies inside the file, but
+// the image's bytes as the JSON places them run past its end (and are shifted: the JPEG starts
+// 33 bytes before its bufferView). Reading it would give a texture of garbage: refused, naming it.
+TEST(MeshFilesElsewhere, AssimpTestModelsBoxTexturedGlbWithItsImagePastTheEndIsRefused) {
+  const fs::path box = kTestModels / "BoxTextured-glTF-Binary" / "BoxTextured.glb";
+  TEXTURE_REQUIRE(fs::exists(box), "assimp-testmodels");
+  ASSERT_EQ(fs::file_size(box), 17721u);
+  const std::string error = error_of(box.string());
+  EXPECT_NE(error.find("truncated: images[0] lies past the end of the file"), std::string::npos) << error;
+  EXPECT_NE(error.find("of which 13757 are present"), std::string::npos) << error;
+}
+
+TEST(MeshFilesElsewhere, NumericGltfVersionOneIsGltf1) {
+  const auto dir = test::temp_dir("elsewhere_numeric_version");
+  json j = square_gltf1(std::string(kSquareDataUri) + kSquareBuffer);
+  j["asset"]["version"] = 1;
+  test::write_file(dir / "one.gltf", j.dump());
+  expect_square((dir / "one.gltf").string());
+  for (const json version : {json(2), json(3), json(0.5), json(true)}) {
+    j["asset"]["version"] = version;
+    test::write_file(dir / "other.gltf", j.dump());
+    EXPECT_NE(error_of((dir / "other.gltf").string()).find("not a glTF 1.0 or 2.0 file"), std::string::npos) << version;
+  }
+}
+
+// The square as a GLB version 1 with `extra` more body bytes (an unused view, and optionally an
+// image, over them); the tests cut it short.
+std::string glb_version1_with_tail(std::size_t extra, bool image_over_tail) {
+  json j = square_gltf1("data:,");
+  j["buffers"] = {{"binary_glTF", {{"byteLength", 60 + extra}, {"type", "arraybuffer"}, {"uri", "data:,"}}}};
+  for (auto& [id, view] : j["bufferViews"].items()) view["buffer"] = "binary_glTF";
+  j["bufferViews"]["tail"] = {{"buffer", "binary_glTF"}, {"byteOffset", 60}, {"byteLength", extra}};
+  if (image_over_tail)
+    j["images"] = {{"im",
+                    {{"uri", "data:,"},
+                     {"extensions", {{"KHR_binary_glTF", {{"bufferView", "tail"}, {"mimeType", "image/png"}}}}}}}};
+  j["extensionsUsed"] = {"KHR_binary_glTF"};
+  return glb_version1(j, base64_decode(kSquareBuffer) + std::string(extra, '\0'));
+}
+
+std::string without_last(const std::string& bytes, std::size_t n) { return bytes.substr(0, bytes.size() - n); }
+
+TEST(MeshFilesElsewhere, ShortGlbVersion1IsReadWhenEverythingUsedIsInsideWithANote) {
+  const auto dir = test::temp_dir("elsewhere_short_glb");
+  test::write_file(dir / "short.glb", without_last(glb_version1_with_tail(33, false), 33));
+  expect_square((dir / "short.glb").string());
+  const auto notes = notes_of(dir / "short.glb");
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_NE(notes[0].find("the GLB header declares"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[0].find("but the file has"), std::string::npos) << notes[0];
+}
+
+TEST(MeshFilesElsewhere, ShortGlbVersion1IsRefusedWhenWhatItUsesIsMissing) {
+  const auto dir = test::temp_dir("elsewhere_short_glb_bad");
+  test::write_file(dir / "image.glb", without_last(glb_version1_with_tail(33, true), 33));
+  EXPECT_NE(error_of((dir / "image.glb").string()).find("truncated: images[0] lies past the end of the file"),
+            std::string::npos);
+  // Cut into the positions (body bytes 0..48) or into the JSON.
+  const std::string whole = glb_version1_with_tail(33, false);
+  std::uint32_t json_length = 0;
+  std::memcpy(&json_length, whole.data() + 12, 4);
+  test::write_file(dir / "positions.glb", whole.substr(0, 20 + json_length + 30));
+  EXPECT_NE(error_of((dir / "positions.glb").string()).find("truncated: accessors["), std::string::npos)
+      << error_of((dir / "positions.glb").string());
+  test::write_file(dir / "json.glb", whole.substr(0, 20 + json_length / 2));
+  EXPECT_NE(error_of((dir / "json.glb").string()).find("and the JSON runs past its end"), std::string::npos)
+      << error_of((dir / "json.glb").string());
+}
+
 }  // namespace
 }  // namespace texture

@@ -1,4 +1,4 @@
-// Every case of ../shared/reference/texture/{trimap,checkerboard,crop,depth,project_back},
+// Every case of tests/fixtures/reference/texture/{trimap,checkerboard,crop,depth,project_back},
 // computed by the runners of paint/reference_case.h (the library functions the pipeline
 // calls) and compared within each tensor's stated tolerance.
 #include <gtest/gtest.h>

@@ -70,6 +70,26 @@ BrowserRun chromium(const std::string& what, const std::string& url, const fs::p
 
 std::string file_url(const fs::path& p) { return "file://" + fs::absolute(p).string(); }
 
+// The README's screenshot shows the page's run folder and model folders: the docs paint runs in
+// a neutral folder (TMPDIR/texture.cpp, run folder runs/vase), not in this build's test folder.
+fs::path paint_in_neutral_folder(const fs::path& config) {
+  const fs::path neutral = fs::temp_directory_path() / "texture.cpp";
+  fs::remove_all(neutral);
+  fs::create_directories(neutral / "models");
+  for (const char* f : {"vase.obj", "vase.mtl", "vase_texture.png"})
+    fs::copy_file(test::source_dir() / "examples" / f, neutral / f);
+  for (const char* m : {"depth", "inpaint"})
+    fs::copy(test::cli_tiny_models_dir() / m, neutral / "models" / (std::string("tiny-") + m),
+             fs::copy_options::recursive);
+  fs::copy_file(config, neutral / "fast.json");
+  const std::string cmd =
+      "cd " + shell_quote(neutral.string()) + " && timeout 600 " + shell_quote(test::cli_path().string()) +
+      " paint vase.obj --prompt 'a blue vase' -o runs/vase --depth-model models/tiny-depth"
+      " --inpaint-model models/tiny-inpaint --config fast.json --turntable-frames 0 >paint.log 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << test::read_text(neutral / "paint.log");
+  return neutral / "runs" / "vase" / "report.html";
+}
+
 // Console errors and uncaught exceptions, as Chromium's stderr log shows them.
 std::vector<std::string> console_errors(const std::string& log) {
   std::vector<std::string> out;
@@ -197,13 +217,20 @@ TEST_F(ReportInBrowser, PageOfATinyRunLoadsWithoutErrors) {
   EXPECT_NE(r.out.find("a blue vase"), std::string::npos);
   std::printf("report.html: %.2f MB, chromium --dump-dom %.2f s\n", html.size() / 1e6, r.seconds);
 
-  // The README's screenshot (docs/images/report.png) comes from here.
   const fs::path shot = *dir_ / "report.png";
   const auto s = chromium("--screenshot=" + shell_quote(shot.string()), file_url(page), *dir_, 1280);
   EXPECT_EQ(s.exit_code, 0) << s.err;
   EXPECT_TRUE(fs::is_regular_file(shot));
-  if (const char* u = std::getenv("TEXTURE_UPDATE_DOCS"); u && std::string(u) == "1")
-    fs::copy_file(shot, test::source_dir() / "docs" / "images" / "report.png", fs::copy_options::overwrite_existing);
+  // TEXTURE_UPDATE_DOCS=1: the README's screenshot (docs/images/report.png), of the same paint in
+  // a neutral folder.
+  if (const char* u = std::getenv("TEXTURE_UPDATE_DOCS"); u && std::string(u) == "1") {
+    const fs::path docs_page = paint_in_neutral_folder(test::fast_paint_config(*dir_));
+    const fs::path docs_shot = *dir_ / "docs-report.png";
+    const auto d = chromium("--screenshot=" + shell_quote(docs_shot.string()), file_url(docs_page), *dir_, 1280);
+    ASSERT_EQ(d.exit_code, 0) << d.err;
+    fs::copy_file(docs_shot, test::source_dir() / "docs" / "images" / "report.png",
+                  fs::copy_options::overwrite_existing);
+  }
 }
 
 TEST_F(ReportInBrowser, ViewerScreenshotMatchesTextureRender) {
@@ -245,6 +272,44 @@ TEST_F(ReportInBrowser, VFlippedTextureFailsTheComparison) {
   EXPECT_GE(bad.iou, 0.98);   // the same silhouette ...
   EXPECT_LT(bad.psnr, 30.0);  // ... but the wrong colours
   std::printf("texture view: PSNR %.1f dB; V-flipped: PSNR %.1f dB\n", ok.psnr, bad.psnr);
+}
+
+// `texture view` of a mesh with no texture (issue 28): at the page's defaults (white page, no
+// &lit) the mesh must show -- lit, in a colour off the background -- where before it was white
+// on white. Silhouette: the shot's pixels off pure white; reference: `texture render --what mask`.
+TEST(UntexturedViewer, DefaultsShowTheMesh) {
+  if (!require_chromium()) GTEST_SKIP() << "chromium missing (apt install chromium)";
+  const fs::path meshes = test::cgal_meshes_dir();
+  if (meshes.empty()) GTEST_SKIP() << "no CGAL meshes (libcgal-dev's data.tar.gz)";
+  const fs::path dir = test::temp_dir("untextured_viewer");
+  const std::string mesh = shell_quote((meshes / "elephant.off").string());
+  const auto view = test::run_cli("view " + mesh + " -o " + shell_quote((dir / "page.html").string()));
+  ASSERT_EQ(view.exit_code, 0) << view.err;
+  constexpr int kSize = 256;
+  const std::string at = "0,60,1.5";  // the page's default view, named so the render can match it
+  const fs::path shot = dir / "page.png";
+  const std::string url = file_url(dir / "page.html") + "#solo&view=" + at;
+  const auto r = chromium("--screenshot=" + shell_quote(shot.string()), url, dir, kSize);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(console_errors(r.err).empty()) << r.err;
+  const auto rm = test::run_cli("render " + mesh + " --view " + at + " --size " + std::to_string(kSize) +
+                                " --what mask -o " + shell_quote((dir / "mask.png").string()));
+  ASSERT_EQ(rm.exit_code, 0) << rm.err;
+  const Image page = load_image_rgb(shot.string()), mask = load_image((dir / "mask.png").string());
+  ASSERT_EQ(page.width, mask.width);
+  ASSERT_EQ(page.height, mask.height);
+  long inter = 0, uni = 0;
+  for (int y = 0; y < mask.height; ++y)
+    for (int x = 0; x < mask.width; ++x) {
+      bool shown = false;
+      for (int c = 0; c < 3; ++c) shown = shown || page.at(x, y, c) < 250.f / 255.f;
+      const bool ref = mask.at(x, y, 0) > 0.5f;
+      inter += shown && ref;
+      uni += shown || ref;
+    }
+  const double iou = uni ? static_cast<double>(inter) / uni : 0;
+  std::printf("untextured elephant at the page's defaults: silhouette IoU %.4f\n", iou);
+  EXPECT_GE(iou, 0.95);
 }
 
 }  // namespace

@@ -14,8 +14,21 @@ namespace fs = std::filesystem;
 namespace texture::test {
 
 fs::path source_dir() { return TEXTURE_SOURCE_DIR; }
-fs::path shared_dir() { return TEXTURE_SHARED_DIR; }
-fs::path reference_dir() { return shared_dir() / "reference"; }
+fs::path binary_dir() { return TEXTURE_BINARY_DIR; }
+fs::path cli_path() { return TEXTURE_CLI; }
+
+double bf16_error_scale() {
+#if defined(__x86_64__) || defined(__i386__)
+  const bool onednn_bf16 =
+      __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
+#else
+  const bool onednn_bf16 = false;
+#endif
+  return onednn_bf16 ? 1.0 : 2.5;
+}
+
+fs::path reference_dir() { return source_dir() / "tests" / "fixtures" / "reference"; }
+fs::path tools_dir() { return source_dir() / "tests" / "tools"; }
 
 fs::path temp_dir(const std::string& name) {
   const fs::path dir = fs::path(TEXTURE_BINARY_DIR) / "test-tmp" / (name + "-" + std::to_string(::getpid()));

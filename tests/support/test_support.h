@@ -7,8 +7,12 @@
 namespace texture::test {
 
 std::filesystem::path source_dir();
-std::filesystem::path shared_dir();     // ../shared beside the checkout
-std::filesystem::path reference_dir();  // shared_dir() / "reference"
+std::filesystem::path binary_dir();  // the build folder
+std::filesystem::path cli_path();    // the built `texture` front end
+// The reference fixtures in the repository (tests/fixtures/reference, README.md there).
+std::filesystem::path reference_dir();
+// The project's independent checkers (tests/tools/*.py: Python 3 with numpy and Pillow).
+std::filesystem::path tools_dir();
 // A fresh, empty temporary directory for one test (removed at process exit is not needed).
 std::filesystem::path temp_dir(const std::string& name);
 
@@ -29,6 +33,11 @@ std::filesystem::path cgal_meshes_dir();
 // CI=true in the environment (.ci/run under CI). There every tool and data package that
 // scripts/install-deps.sh installs must be present, so TEXTURE_REQUIRE fails instead of skipping.
 bool running_in_ci();
+// The tests' bf16 bounds were measured where libtorch runs bf16 through oneDNN (x86 with
+// AVX-512 BW/VL/DQ). Without it (AVX2-only CPUs, most laptops) libtorch 1.13 uses its own bf16
+// kernels, whose errors were measured up to 2.1x those bounds (AMD EPYC, AVX2, 2026-12-22):
+// this returns 1 there and 2.5 elsewhere, the factor the bf16 bounds are multiplied by.
+double bf16_error_scale();
 // node and the Khronos glTF validator (scripts/install-deps.sh puts it in .tools/).
 bool gltf_validator_available();
 

@@ -101,12 +101,12 @@ TEST(ConceptTrainer, LowersTheLossChangesOnlyNewRowsAndReloads) {
   EXPECT_GT(used_change, 10 * unused_change);
 
   // The saved concept gives the same text embeddings and the same UNet output.
-  const Concept concept = load_concept(dir.string());
-  EXPECT_EQ(concept.manifest.training_steps, 50);
-  EXPECT_TRUE(concept.manifest.loss.contains("mean_last_100"));
+  const Concept learned = load_concept(dir.string());
+  EXPECT_EQ(learned.manifest.training_steps, 50);
+  EXPECT_TRUE(learned.manifest.loss.contains("mean_last_100"));
   auto tok = ClipTokenizer::load(ModelFolder::open(depth_model()).tokenizer);
   auto te = load_clip_text(ModelFolder::open(depth_model()).text_encoder, at::kFloat, at::kCPU);
-  apply_concept_tokens(concept, tok, *te);
+  apply_concept_tokens(learned, tok, *te);
   EXPECT_TRUE(at::equal(te->token_embedding(), table));
   const std::string prompt = trainer.prompt("back");
   torch::NoGradGuard no_grad;
@@ -114,7 +114,7 @@ TEST(ConceptTrainer, LowersTheLossChangesOnlyNewRowsAndReloads) {
   const at::Tensor text_reloaded = te->forward(ids);
   const at::Tensor text_trained = trainer.encode_prompt(prompt);
   EXPECT_TRUE(at::equal(text_reloaded, text_trained));
-  auto unet = load_unet(concept.unet_dir(), at::kFloat, at::kCPU, 5);
+  auto unet = load_unet(learned.unet_dir(), at::kFloat, at::kCPU, 5);
   at::manual_seed(3);
   const auto x = at::randn({1, 5, 8, 8});
   const auto t = at::tensor({500}, at::kLong);

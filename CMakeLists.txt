@@ -3,8 +3,8 @@ project(texture_cpp VERSION 0.1.0 LANGUAGES CXX C)
 
 # texture.cpp: one library (a static library per layer, see docs/ARCHITECTURE.md) and the
 # `texture` CLI. Layers, bottom to top:
-#   core -> image -> geometry -> io -> atlas, render -> paint -> paint_adam, diffusion -> pipeline
-#   -> transfer -> cli (torch-free `texture`, and `texture-nn`)
+#   core -> image -> geometry -> io -> atlas, render -> paint -> paint_adam, models -> diffusion -> pipeline
+#   -> transfer -> cli (torch-free `texture`, and `texture-nn`); api (include/texture/texture.h)
 # diffusion is the only layer whose public API includes libtorch headers; torch-free layers
 # (core ... paint, transfer's data set, the light CLI) never link it.
 
@@ -56,7 +56,50 @@ target_compile_options(texture_warnings INTERFACE -Wall -Wextra -Wno-unused-para
 # EXCLUDE: all but these). DEPS are the layers (and libraries) it may use: the layering test
 # (tests/layering.cmake) fails when a file includes a header of a layer outside them, and only
 # TORCH modules may include libtorch (docs/ARCHITECTURE.md).
+#
+# The compiler enforces the same table: src/ is on no include path. Each module's headers are
+# linked into an include root of its own, BUILD/layers/NAME/FOLDER/HEADER, the module exposes
+# only that root, and a target sees the roots of what it links (PUBLIC, so transitively). An
+# include of a layer the target does not link is "No such file" (tests/layering_probe/).
 set_property(GLOBAL PROPERTY TEXTURE_MODULES "")
+
+# texture_layer_root(NAME FOLDER HEADERS OUT): links HEADERS (absolute paths in src/FOLDER) into
+# BUILD/layers/NAME/FOLDER/ and sets OUT to the root BUILD/layers/NAME. Stale links (a header
+# removed or moved to another module) are removed first.
+function(texture_layer_root name folder headers out)
+  set(root "${CMAKE_BINARY_DIR}/layers/${name}")
+  file(REMOVE_RECURSE "${root}")
+  file(MAKE_DIRECTORY "${root}/${folder}")
+  foreach(header ${headers})
+    get_filename_component(file_name "${header}" NAME)
+    file(CREATE_LINK "${header}" "${root}/${folder}/${file_name}" SYMBOLIC)
+  endforeach()
+  set(${out} "${root}" PARENT_SCOPE)
+endfunction()
+
+# The headers of src/FOLDER that belong to a module: all, those whose stem is one of ONLY's
+# (when given), minus those whose stem is one of EXCEPT's.
+function(texture_module_headers folder only except out)
+  set(only_stems "")
+  foreach(f ${only})
+    get_filename_component(stem "${f}" NAME_WE)
+    list(APPEND only_stems ${stem})
+  endforeach()
+  set(except_stems "")
+  foreach(f ${except})
+    get_filename_component(stem "${f}" NAME_WE)
+    list(APPEND except_stems ${stem})
+  endforeach()
+  file(GLOB headers CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/${folder}/*.h")
+  set(kept "")
+  foreach(header ${headers})
+    get_filename_component(stem "${header}" NAME_WE)
+    if((NOT only OR stem IN_LIST only_stems) AND NOT stem IN_LIST except_stems)
+      list(APPEND kept "${header}")
+    endif()
+  endforeach()
+  set(${out} "${kept}" PARENT_SCOPE)
+endfunction()
 function(texture_module name)
   cmake_parse_arguments(M "TORCH" "DIR" "DEPS;SOURCES;EXCLUDE" ${ARGN})
   if(NOT M_DIR)
@@ -71,9 +114,11 @@ function(texture_module name)
     endforeach()
   endif()
   texture_record_layer(${name} "${M_DIR}" "${sources}" "${M_DEPS}" ${M_TORCH})
+  texture_module_headers(${M_DIR} "${M_SOURCES}" "${M_EXCLUDE}" headers)
+  texture_layer_root(${name} ${M_DIR} "${headers}" include_root)
   if(NOT sources)  # a layer that is still headers only
     add_library(texture_${name} INTERFACE)
-    target_include_directories(texture_${name} INTERFACE "${CMAKE_SOURCE_DIR}/src")
+    target_include_directories(texture_${name} INTERFACE "${include_root}")
     target_link_libraries(texture_${name} INTERFACE ${M_DEPS})
     if(M_TORCH)
       target_link_libraries(texture_${name} INTERFACE ${TORCH_LIBRARIES})
@@ -81,7 +126,7 @@ function(texture_module name)
     return()
   endif()
   add_library(texture_${name} STATIC ${sources})
-  target_include_directories(texture_${name} PUBLIC "${CMAKE_SOURCE_DIR}/src")
+  target_include_directories(texture_${name} PUBLIC "${include_root}")
   target_link_libraries(texture_${name} PUBLIC ${M_DEPS} PRIVATE texture_warnings)
   if(M_TORCH)
     target_link_libraries(texture_${name} PUBLIC ${TORCH_LIBRARIES})
@@ -127,9 +172,12 @@ texture_module(render DEPS texture_geometry texture_image)
 texture_module(paint DEPS texture_render texture_atlas texture_io)
 # paint_adam: the reference's Adam projection (libtorch autograd) and the reference-case runners.
 texture_module(paint_adam TORCH DEPS texture_paint)
-# ICU: Unicode categories, case mapping and NFC for the CLIP tokenizer's text cleaning.
+# models: finding and identifying model folders, and the CLIP tokenizer; torch-free (only files
+# are read), so `texture tokenize` and the run-state checks need no network binary.
+# ICU: Unicode categories, case mapping and NFC for the tokenizer's text cleaning.
 find_package(ICU REQUIRED COMPONENTS uc)
-texture_module(diffusion TORCH DEPS texture_core texture_image texture_io ICU::uc)
+texture_module(models DEPS texture_core ICU::uc ZLIB::ZLIB)
+texture_module(diffusion TORCH DEPS texture_models texture_image texture_io)
 # A CUDA build of libtorch (a download, PyTorch's wheel): GPU memory statistics (runtime.h).
 if(TARGET c10_cuda OR TARGET torch_cuda)
   target_compile_definitions(texture_diffusion PRIVATE TEXTURE_WITH_CUDA=1)
@@ -165,7 +213,7 @@ set(TEXTURE_NETWORK_CLI
     cmd_batch.cpp
     cmd_batch_run.cpp
     cmd_bench.cpp
-    cmd_dataset.cpp
+    cmd_dataset_photos.cpp
     cmd_debug.cpp
     cmd_debug_diffusion.cpp
     cmd_debug_networks.cpp
@@ -177,8 +225,6 @@ set(TEXTURE_NETWORK_CLI
     cmd_learn.cpp
     cmd_make_tiny_model.cpp
     cmd_paint.cpp
-    cmd_tokenize.cpp
-    cmd_views.cpp
     learn_report.cpp
     paint_options.cpp
     photo_inputs.cpp
@@ -187,14 +233,25 @@ set(TEXTURE_NETWORK_CLI
 file(GLOB cli_light_sources CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/cli/*.cpp")
 list(TRANSFORM TEXTURE_NETWORK_CLI PREPEND "${CMAKE_SOURCE_DIR}/src/cli/" OUTPUT_VARIABLE cli_network_sources)
 list(REMOVE_ITEM cli_light_sources ${cli_network_sources} "${CMAKE_SOURCE_DIR}/src/cli/front_end.cpp")
-set(texture_cli_light_deps texture_transfer_data texture_paint texture_report CLI11::CLI11)
+set(texture_cli_light_deps texture_transfer_data texture_paint texture_report texture_models CLI11::CLI11)
 texture_record_layer(cli cli "${cli_light_sources}" "${texture_cli_light_deps}" FALSE)
 texture_record_layer(cli_nn cli "${cli_network_sources}" "texture_transfer;texture_pipeline;texture_batch" TRUE)
 # The light commands are compiled once, as objects, into both binaries (static registration
 # survives linking objects).
+# The CLI's own headers: those of the network files (and the header-only ones only they use) are
+# seen by texture-nn alone.
+set(TEXTURE_NETWORK_CLI_HEADERS batch_command.h debug_registry.h)
+texture_module_headers(cli "" "${TEXTURE_NETWORK_CLI};${TEXTURE_NETWORK_CLI_HEADERS}" cli_light_headers)
+texture_module_headers(cli "" "" cli_all_headers)
+set(cli_network_headers ${cli_all_headers})
+list(REMOVE_ITEM cli_network_headers ${cli_light_headers})
+texture_layer_root(cli cli "${cli_light_headers}" cli_light_root)
+texture_layer_root(cli_nn cli "${cli_network_headers}" cli_network_root)
 add_library(texture_cli_light OBJECT ${cli_light_sources})
+target_include_directories(texture_cli_light PUBLIC "${cli_light_root}")
 target_link_libraries(texture_cli_light PUBLIC ${texture_cli_light_deps} PRIVATE texture_warnings)
 add_executable(texture-nn ${cli_network_sources})
+target_include_directories(texture-nn PRIVATE "${cli_network_root}")
 target_link_libraries(texture-nn PRIVATE texture_cli_light texture_transfer texture_pipeline texture_batch texture_warnings)
 # `texture demo` finds the bundled example here (or beside an installed binary).
 target_compile_definitions(texture-nn PRIVATE TEXTURE_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
@@ -208,6 +265,7 @@ add_custom_command(OUTPUT "${texture_command_table}"
 add_executable(texture "${CMAKE_SOURCE_DIR}/src/cli/front_end.cpp" "${texture_command_table}")
 target_link_libraries(texture PRIVATE texture_cli_light texture_warnings)
 target_include_directories(texture PRIVATE "${CMAKE_BINARY_DIR}/generated")
+include(cmake/library.cmake)
 install(DIRECTORY examples/ DESTINATION share/texture/examples)
 install(TARGETS texture texture-nn RUNTIME DESTINATION bin)
 get_property(texture_layer_table GLOBAL PROPERTY TEXTURE_LAYER_TABLE)

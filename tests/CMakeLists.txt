@@ -3,7 +3,8 @@ include(GoogleTest)
 
 # Test support: paths to the source tree (fixtures, checkers) and the built CLI.
 add_library(texture_test_support STATIC support/test_support.cpp)
-target_include_directories(texture_test_support PUBLIC "${CMAKE_SOURCE_DIR}/src" "${CMAKE_CURRENT_SOURCE_DIR}")
+# src/ is not on its path: a test sees the layers it links (CMakeLists.txt, texture_layer_root).
+target_include_directories(texture_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(texture_test_support PUBLIC GTest::gtest texture_core)
 # PRIVATE: absolute paths in every test's flags would defeat ccache across checkouts.
 target_compile_definitions(texture_test_support PRIVATE
@@ -35,7 +36,7 @@ function(texture_tests layer)
                        PROPERTIES TIMEOUT 900 LABELS ${layer} ENVIRONMENT "${TEXTURE_TEST_ENV}")
 endfunction()
 
-foreach(layer core image geometry io atlas render report paint diffusion pipeline transfer)
+foreach(layer core image geometry io atlas render report paint models diffusion pipeline transfer)
   texture_tests(${layer})
 endforeach()
 # paint's tests also cover paint_adam (the reference's Adam solver and its fixture runners).
@@ -48,12 +49,40 @@ add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DLAYER_TABLE=${CMAKE_BINARY_DIR
                                -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
 set_tests_properties(layering PROPERTIES LABELS layering)
 
+# The compiler keeps the layers apart: a geometry source that includes a render header does not
+# compile ("No such file": render's headers are not on geometry's include path), while one that
+# includes a header of a layer geometry links (image) does. Both are built only by these tests.
+add_library(texture_layering_probe OBJECT EXCLUDE_FROM_ALL layering_probe/geometry_includes_render.cpp)
+target_link_libraries(texture_layering_probe PRIVATE texture_geometry)
+add_library(texture_layering_control OBJECT EXCLUDE_FROM_ALL layering_probe/geometry_includes_image.cpp)
+target_link_libraries(texture_layering_control PRIVATE texture_geometry)
+add_test(NAME layering_probe_fails
+         COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target texture_layering_probe)
+set_tests_properties(layering_probe_fails PROPERTIES LABELS layering
+                     PASS_REGULAR_EXPRESSION "render/camera\\.h: No such file or directory")
+add_test(NAME layering_probe_control_compiles
+         COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target texture_layering_control)
+set_tests_properties(layering_probe_control_compiles PROPERTIES LABELS layering)
+# Two builds in one build folder at once would race on its ninja log.
+set_tests_properties(layering_probe_fails layering_probe_control_compiles PROPERTIES RESOURCE_LOCK build_folder)
+
+# The public library (include/texture/texture.h) as a program uses it: the shared
+# texture::geometry and the test support, no layer's headers.
+add_executable(texture_api_tests api/library_api_test.cpp)
+target_link_libraries(texture_api_tests PRIVATE texture::geometry texture_test_support GTest::gtest_main)
+add_dependencies(texture_api_tests texture)
+gtest_discover_tests(texture_api_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS api ENVIRONMENT "${TEXTURE_TEST_ENV}")
+# ... and as a user installs it: cmake --install, find_package, examples/api built out of tree.
+add_test(NAME install_package COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/test-install.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(install_package PROPERTIES LABELS api RESOURCE_LOCK build_folder)
+
 # CLI tests link the whole library (they call the `texture` binary and read its outputs).
 file(GLOB cli_test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*_test.cpp")
 if(cli_test_sources)
   add_executable(texture_cli_tests ${cli_test_sources})
   target_link_libraries(texture_cli_tests PRIVATE texture_transfer texture_pipeline texture_test_support GTest::gtest_main)
   target_sources(texture_cli_tests PRIVATE "${CMAKE_SOURCE_DIR}/src/cli/error_print.cpp")  # one_line_error
+  target_include_directories(texture_cli_tests PRIVATE "${cli_light_root}")
   add_dependencies(texture_cli_tests texture)
   gtest_discover_tests(texture_cli_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS cli ENVIRONMENT "${TEXTURE_TEST_ENV}")
 endif()

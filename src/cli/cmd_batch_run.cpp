@@ -2,6 +2,7 @@
 // make of it alone (the same plan_run, prepare_mesh, run_paint_job), with the models loaded
 // once per process (pipeline/batch_models.h). An item folder that holds run.json resumes as
 // `texture paint --resume ITEM` would.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -9,10 +10,12 @@
 #include "batch/manifest.h"
 #include "batch/worker.h"
 #include "cli/batch_command.h"
+#include "cli/error_print.h"
 #include "cli/paint_options.h"
 #include "cli/run_state.h"
 #include "core/error.h"
 #include "core/file_util.h"
+#include "models/model_folder.h"
 #include "pipeline/batch_models.h"
 #include "pipeline/paint_run.h"
 #include "pipeline/run_manifest.h"
@@ -91,12 +94,35 @@ ItemRun item_run(const BatchRunOptions& batch_options, const batch::BatchItem& i
   return r;
 }
 
+// The batch's model folders, checked once before any item is claimed: a missing or wrong folder
+// would otherwise fail every item on its own (an error.json each, then the retries), so it stops
+// the batch as a bad manifest does, with one line and nothing written. An item with a concept
+// paints with the concept's model; the inpainting model is checked when the batch's config
+// needs it (an item's own config that needs it fails that item only).
+std::string batch_model_problem(const BatchRunOptions& o, const batch::BatchManifest& manifest,
+                                const MethodConfig& config) {
+  const bool some_item_uses_depth_model =
+      o.paint.concept_dir.empty() &&
+      std::any_of(manifest.items.begin(), manifest.items.end(), [](const batch::BatchItem& i) { return !i.concept_dir; });
+  try {
+    if (some_item_uses_depth_model) models::ModelFolder::open(o.paint.depth_model, "", 5);
+    if (needs_inpainting_model(config)) models::ModelFolder::open(o.paint.inpaint_model, "", 9);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
 }  // namespace
 
 int run_batch(const BatchRunOptions& batch_options) {
   batch::install_stop_signals();
   const batch::BatchManifest manifest = batch::load_batch_manifest(batch_options.manifest);
-  resolve_paint_config(batch_options.paint);  // a bad flag fails before any item
+  const MethodConfig config = resolve_paint_config(batch_options.paint);  // a bad flag fails before any item
+  if (const std::string problem = batch_model_problem(batch_options, manifest, config); !problem.empty()) {
+    std::fprintf(stderr, "error: batch: %s\n", one_line_error(problem).c_str());
+    return batch::kExitBadManifest;
+  }
   BatchModels models;
   const batch::ItemPainter paint = [&](const batch::BatchItem& item, const fs::path& dir) {
     ItemRun r = item_run(batch_options, item, dir);

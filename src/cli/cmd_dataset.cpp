@@ -5,9 +5,8 @@
 //   DIR/NNNN_DIRECTION_depth.png  the depth conditioning at latent size, [-1, 1] shown as [0, 1]
 //   DIR/index.json                per sample: files, direction, view, background, augmentations
 //   DIR/overview.png              a contact sheet, one row per direction
-// `texture dataset --images DIR|IMG... -o DIR --depth-model DIR`: the same for photos
-// (transfer/photo_dataset.h): samples 0 .. N*K-1 are what the first N*K steps of `texture learn
-// --images` with the same seed train on; DIR/masks/ holds the object mask used per photo.
+// `texture dataset --images DIR|IMG... -o DIR --depth-model DIR`: the same for photos, in
+// cmd_dataset_photos.cpp (it needs the networks). This file is torch-free.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -20,8 +19,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/dataset_command.h"
 #include "cli/mesh_flags.h"
-#include "cli/photo_inputs.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/file_util.h"
@@ -33,24 +32,15 @@
 #include "transfer/dataset.h"
 
 namespace texture::cli {
+
+PhotoDatasetRunner& photo_dataset_runner() {
+  static PhotoDatasetRunner runner = nullptr;
+  return runner;
+}
+
 namespace {
 
 namespace fs = std::filesystem;
-
-struct DatasetArgs {
-  std::string mesh, out, up = "y", config;
-  int images_per_direction = 0;  // 0 = transfer.dataset_images_per_direction
-  std::uint64_t seed = 0;
-  bool allow_external_files = false;
-  PhotoArgs photos;
-  std::string depth_model, depth_estimator;
-  int samples_per_photo = 8;
-};
-
-// Contact sheet layout: the first few samples of each direction, as small thumbnails.
-constexpr int kSheetColumns = 8;
-constexpr int kThumbSize = 128;
-constexpr int kSheetGap = 4;
 
 // Area-average downscale (each output pixel is the mean of the source pixels whose centres fall
 // in its footprint). image/ops has only the reference's non-antialiased resizes, which alias
@@ -73,11 +63,23 @@ Image downscale_area(const Image& in, int size) {
   return out;
 }
 
-std::string sample_stem(int index, int count, const std::string& direction) {
+}  // namespace
+
+std::string sample_stem(int index, int count, const std::string& name) {
   const int digits = std::max(4, static_cast<int>(std::to_string(count - 1).size()));
   std::string n = std::to_string(index);
-  return std::string(static_cast<std::size_t>(digits) - n.size(), '0') + n + "_" + direction;
+  return std::string(static_cast<std::size_t>(digits) - n.size(), '0') + n + "_" + name;
 }
+
+void paste_thumbnail(Image& sheet, const Image& image, int thumb, int column, int row) {
+  const Image t = downscale_area(image, thumb);
+  const int ox = kSheetGap + column * (thumb + kSheetGap), oy = kSheetGap + row * (thumb + kSheetGap);
+  for (int y = 0; y < t.height; ++y)
+    for (int x = 0; x < t.width; ++x)
+      for (int c = 0; c < 3; ++c) sheet.at(ox + x, oy + y, c) = t.at(x, y, c);
+}
+
+namespace {
 
 nlohmann::json sample_json(const TrainingSample& s, const std::string& stem) {
   return {{"index", s.index},
@@ -101,86 +103,6 @@ void write_index(const fs::path& dir, const DatasetArgs& args, const ConceptData
   write_text_atomically(dir / "index.json", j.dump(1) + "\n");
 }
 
-void paste_thumbnail(Image& sheet, const Image& image, int thumb, int column, int row) {
-  const Image t = downscale_area(image, thumb);
-  const int ox = kSheetGap + column * (thumb + kSheetGap), oy = kSheetGap + row * (thumb + kSheetGap);
-  for (int y = 0; y < t.height; ++y)
-    for (int x = 0; x < t.width; ++x)
-      for (int c = 0; c < 3; ++c) sheet.at(ox + x, oy + y, c) = t.at(x, y, c);
-}
-
-// Photos: K samples per photo; sample i is of photo i mod N, as in training.
-void run_photo_dataset(const DatasetArgs& args, const MethodConfig& config) {
-  if (args.depth_model.empty() && args.depth_estimator.empty())
-    fail("--images needs --depth-estimator DIR|REPO or --depth-model DIR (its depth_estimator/)");
-  std::vector<Photo> photos = load_photo_set(args.photos, config);
-  const DepthFunction depth =
-      load_depth_function(args.depth_estimator.empty() ? args.depth_model : args.depth_estimator, args.photos);
-  PhotoDatasetOptions options;
-  options.seed = args.seed;
-  const PhotoDataset data(std::move(photos), config, options, depth);
-  const fs::path dir(args.out);
-  std::error_code ec;
-  fs::create_directories(dir / "masks", ec);
-  if (!fs::is_directory(dir / "masks")) fail_file(args.out, "cannot create the output folder");
-
-  const int n = data.photo_count(), k = args.samples_per_photo, count = n * k;
-  const int columns = std::min(k, kSheetColumns), thumb = std::min(kThumbSize, config.transfer.dataset_image_size);
-  Image sheet(kSheetGap + columns * (thumb + kSheetGap), kSheetGap + n * (thumb + kSheetGap), 3, 0.15f);
-  nlohmann::json photo_list = nlohmann::json::array();
-  for (const Photo& p : data.photos()) {
-    const std::string mask = "masks/" + fs::path(p.path).stem().string() + ".png";
-    save_png((dir / mask).string(), p.matte);
-    photo_list.push_back({{"file", p.path},
-                          {"mask_source", p.mask_source},
-                          {"mask_file", mask},
-                          {"direction", p.direction},
-                          {"coverage", p.coverage}});
-  }
-  nlohmann::json samples = nlohmann::json::array();
-  auto write = [&] {
-    const nlohmann::json j = {{"images", photo_list},
-                              {"seed", args.seed},
-                              {"samples_per_photo", k},
-                              {"image_size", config.transfer.dataset_image_size},
-                              {"depth_size", data.latent_size()},
-                              {"samples", samples}};
-    write_text_atomically(dir / "index.json", j.dump(1) + "\n");
-  };
-  Progress progress("dataset", count);
-  for (int i = 0; i < count; ++i) {
-    if (interrupt_requested()) {
-      write();
-      fail("interrupted after " + std::to_string(i) + " of " + std::to_string(count) + " samples (" +
-           (dir / "index.json").string() + " lists them)");
-    }
-    const PhotoSample s = data.sample(i);
-    const std::string name = fs::path(data.photos()[static_cast<std::size_t>(s.photo)].path).stem().string();
-    const std::string stem = sample_stem(i, count, name);
-    save_png((dir / (stem + ".png")).string(), s.image);
-    Image shown = s.depth;  // [-1, 1] as the UNet sees it, shown as [0, 1]
-    for (float& v : shown.data) v = 0.5f * (v + 1.f);
-    save_png((dir / (stem + "_depth.png")).string(), shown);
-    samples.push_back({{"index", i},
-                       {"file", stem + ".png"},
-                       {"depth_file", stem + "_depth.png"},
-                       {"photo", s.photo},
-                       {"direction", s.direction},
-                       {"background", s.background},
-                       {"scale", s.scale},
-                       {"crop", s.crop},
-                       {"window", s.window}});
-    if (i / n < columns) paste_thumbnail(sheet, s.image, thumb, i / n, s.photo);
-    progress.update(i + 1, name + " " + std::to_string(i / n + 1) + "/" + std::to_string(k));
-  }
-  save_png((dir / "overview.png").string(), sheet);
-  write();
-  progress.finish();
-  std::printf("wrote %d samples (%d per photo, %d photos, %dx%d, depth %dx%d) to %s\n", count, k, n,
-              config.transfer.dataset_image_size, config.transfer.dataset_image_size, data.latent_size(),
-              data.latent_size(), args.out.c_str());
-}
-
 void run_dataset(const DatasetArgs& args) {
   install_interrupt_handler();  // Ctrl-C: stop after the current sample, keep what was written
   const MethodConfig config = args.config.empty() ? MethodConfig() : load_method_config(args.config);
@@ -188,7 +110,10 @@ void run_dataset(const DatasetArgs& args) {
   if (!args.mesh.empty() && (!args.photos.masks_dir.empty() || !args.photos.saliency_model.empty() ||
                              !args.photos.directions.empty() || !args.depth_model.empty() || !args.depth_estimator.empty()))
     fail("--masks, --saliency-model, --direction, --depth-model and --depth-estimator are for --images");
-  if (args.mesh.empty()) return run_photo_dataset(args, config);
+  if (args.mesh.empty()) {
+    if (!photo_dataset_runner()) run_in_network_binary();  // the networks: texture-nn
+    return photo_dataset_runner()(args, config);
+  }
   MeshLoadOptions load;
   load.up = args.up;
   load.allow_external_files = args.allow_external_files;

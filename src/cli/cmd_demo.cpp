@@ -10,7 +10,7 @@
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/method_config.h"
-#include "diffusion/model_folder.h"
+#include "models/model_folder.h"
 #include "diffusion/tiny_model.h"
 #include "pipeline/diffusion_generator.h"
 #include "pipeline/paint_run.h"
@@ -58,8 +58,8 @@ constexpr const char* kInpaintRepo = "stabilityai/stable-diffusion-2-inpainting"
 
 bool real_weights_present() {
   try {
-    diffusion::resolve_model_location(kDepthRepo);
-    diffusion::resolve_model_location(kInpaintRepo);
+    models::resolve_model_location(kDepthRepo);
+    models::resolve_model_location(kInpaintRepo);
     return true;
   } catch (const Error&) {
     return false;
@@ -82,7 +82,7 @@ void run_demo(const DemoArgs& args) {
     std::printf("demo: no Stable Diffusion 2 weights found in the Hugging Face cache (%s):\n"
                 "demo: painting with TINY RANDOM-WEIGHT models, so the texture will look like noise.\n"
                 "demo: docs/MODELS.md says how to get the real weights.\n",
-                diffusion::hf_hub_cache_dir().c_str());
+                models::hf_hub_cache_dir().c_str());
     const fs::path tiny = dir / "tiny-models";
     for (const auto& [kind, name] : {std::pair{diffusion::ModelKind::Depth, "depth"},
                                      std::pair{diffusion::ModelKind::Inpaint, "inpaint"}}) {

@@ -8,7 +8,7 @@
 
 #include "cli/registry.h"
 #include "core/error.h"
-#include "diffusion/tokenizer.h"
+#include "models/tokenizer.h"
 
 namespace texture::cli {
 namespace {
@@ -36,9 +36,9 @@ void setup_tokenize(CLI::App& app) {
   cmd->add_option("text", args->text, "the prompt")->required();
   cmd->callback([args] {
     if (args->mode == "openai" && args->pad == "sd1") fail("--mode openai pads with 0; --pad sd1 does not apply");
-    const auto tok = diffusion::ClipTokenizer::load(args->vocab);
-    const auto mode = args->mode == "openai" ? diffusion::TokenizerMode::OpenAI
-                                             : diffusion::parse_tokenizer_mode(args->pad);
+    const auto tok = models::ClipTokenizer::load(args->vocab);
+    const auto mode = args->mode == "openai" ? models::TokenizerMode::OpenAI
+                                             : models::parse_tokenizer_mode(args->pad);
     const auto ids = tok.tokenize_padded(args->text, mode, args->max_length);
     std::string out = args->json ? "[" : "";
     for (std::size_t i = 0; i < ids.size(); ++i) out += (i ? (args->json ? ", " : " ") : "") + std::to_string(ids[i]);

@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <optional>
 
-#include "cli/paint_options.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/method_config.h"

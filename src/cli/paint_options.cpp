@@ -9,7 +9,7 @@
 #include "cli/mesh_flags.h"
 #include "core/error.h"
 #include "core/file_util.h"
-#include "diffusion/model_folder.h"
+#include "models/model_folder.h"
 #include "image/image_io.h"
 #include "render/camera.h"
 
@@ -103,29 +103,6 @@ bool parse_color(const std::string& text, std::array<float, 3>& rgb) {
   return true;
 }
 
-std::vector<ViewSpec> parse_view_list(const std::string& text) {
-  std::string list = text;
-  if (std::filesystem::is_regular_file(text)) {
-    list.clear();
-    std::stringstream file(read_file_text(text));
-    std::string line;
-    while (std::getline(file, line)) {
-      const auto hash = line.find('#');
-      if (hash != std::string::npos) line.resize(hash);
-      line.erase(0, line.find_first_not_of(" \t\r"));
-      line.erase(line.find_last_not_of(" \t\r") + 1);
-      if (!line.empty()) list += (list.empty() ? "" : ";") + line;
-    }
-  }
-  std::vector<ViewSpec> views;
-  std::stringstream ss(list);
-  std::string item;
-  while (std::getline(ss, item, ';'))
-    if (!item.empty()) views.push_back(parse_view_spec(item));
-  if (views.empty()) fail("--views " + text + ": no views");
-  return views;
-}
-
 MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* base) {
   MethodConfig c = !o.config_file.empty() ? load_method_config(o.config_file) : base ? *base : MethodConfig{};
   if (o.fast) {  // first, so that --steps / --scheduler given with it still win
@@ -135,7 +112,7 @@ MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* 
       std::fprintf(stderr,
                    "note: --fast: no tiny autoencoder (give --tiny-vae DIR, or put %s in the Hugging Face "
                    "cache): the full VAE encodes and decodes\n",
-                   diffusion::kTinyAutoencoderRepo);
+                   models::kTinyAutoencoderRepo);
   }
   if (!o.tiny_vae.empty()) c.diffusion.vae = "tiny";
   if (o.prompt) c.guide.prompt = *o.prompt;
@@ -171,11 +148,11 @@ MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* 
 
 bool tiny_autoencoder_available(const std::string& tiny_vae) {
   if (!tiny_vae.empty()) {
-    diffusion::resolve_model_location(tiny_vae);  // a --tiny-vae that is not there is an error
+    models::resolve_model_location(tiny_vae);  // a --tiny-vae that is not there is an error
     return true;
   }
   try {
-    diffusion::resolve_model_location(diffusion::kTinyAutoencoderRepo);
+    models::resolve_model_location(models::kTinyAutoencoderRepo);
     return true;
   } catch (const Error&) {
     return false;

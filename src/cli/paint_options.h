@@ -51,7 +51,6 @@ void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_out
 MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* base = nullptr);
 // "white", "#RRGGBB", "R,G,B" (0-1 or 0-255) -> colour; anything else is an image path.
 bool parse_color(const std::string& text, std::array<float, 3>& rgb);
-std::vector<ViewSpec> parse_view_list(const std::string& text);
 // --tiny-vae DIR exists (else an Error), or without it madebyollin/taesd is in the HF cache.
 bool tiny_autoencoder_available(const std::string& tiny_vae);
 PainterOptions painter_options(const PaintCliOptions& o, const MethodConfig& config);

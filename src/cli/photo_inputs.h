@@ -8,19 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "cli/photo_args.h"
 #include "core/method_config.h"
 #include "transfer/photo_dataset.h"
 
 namespace texture::cli {
-
-struct PhotoArgs {
-  std::vector<std::string> images;      // --images DIR|IMG...
-  std::string masks_dir;                // --masks DIR
-  std::string saliency_model;           // --saliency-model DIR
-  std::vector<std::string> directions;  // --direction WORD=PHOTO
-  std::string dtype = "fp32", device = "auto";
-  bool quiet = false;
-};
 
 // The usable photos: warnings (skipped photos, ignored files) go to stderr as
 // "warning: ...". The saliency model (if given) runs only on photos with

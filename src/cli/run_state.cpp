@@ -8,8 +8,8 @@
 
 #include "core/content_hash.h"
 #include "core/error.h"
-#include "diffusion/model_folder.h"
-#include "diffusion/model_identity.h"
+#include "models/model_folder.h"
+#include "models/model_identity.h"
 #include "pipeline/run_dir.h"
 
 namespace fs = std::filesystem;
@@ -18,7 +18,7 @@ using json = nlohmann::json;
 namespace texture::cli {
 namespace {
 
-using diffusion::ModelIdentity;
+using models::ModelIdentity;
 
 std::string option_name(const CLI::Option& opt) {
   if (!opt.get_lnames().empty()) return opt.get_lnames().front();
@@ -112,13 +112,13 @@ struct Resumer {
       return "";
     }
     if (has(flag)) {
-      const ModelIdentity now = diffusion::identify_model(value);
-      if (!diffusion::same_model(now, identity_of(rec)))
+      const ModelIdentity now = models::identify_model(value);
+      if (!models::same_model(now, identity_of(rec)))
         conflict("--" + flag + " " + value + " holds other weights than the run's '" + rec.spec + "' (" + rec.folder +
                  ")");
       return now.folder;
     }
-    const auto found = diffusion::locate_recorded_model(identity_of(rec));
+    const auto found = models::locate_recorded_model(identity_of(rec));
     if (!found)
       fail_file(record, "the run's " + flag + " '" + rec.spec + "' (" + rec.folder +
                             ") is not on this machine (or has changed); give --" + flag + " with the same model");
@@ -214,7 +214,7 @@ std::vector<std::string> command_line_of(const CLI::App& cmd) {
     if (opt->count() == 0) continue;
     if (opt->get_positional()) {
       for (const auto& v : opt->results()) line.push_back(v);
-    } else if (opt->get_type_size_max() == 0) {  // a flag
+    } else if (opt->get_expected_max() == 0) {  // a flag: recorded as typed, without its "true"
       for (std::size_t i = 0; i < opt->count(); ++i) line.push_back("--" + option_name(*opt));
     } else {
       for (const auto& v : opt->results()) {
@@ -237,7 +237,7 @@ RunPlan plan_run(PaintCliOptions& o, const GivenFlags& given, const std::vector<
                 "has no run.json (a run from an older version): "
                 "give MESH and the first run's flags again");
     if (!o.concept_dir.empty())
-      o.depth_model = diffusion::depth_model_for_concept(
+      o.depth_model = models::depth_model_for_concept(
           o.concept_dir, given.count("depth-model") ? std::optional<std::string>(o.depth_model) : std::nullopt,
           o.depth_model);
     RunPlan plan;
@@ -263,7 +263,7 @@ RunPlan plan_run(PaintCliOptions& o, const GivenFlags& given, const std::vector<
     const std::string record = run_manifest_path(source->first).string();
     auto locate = [&](const RecordedModel& rec, const char* flag) {
       if (rec.spec.empty() && rec.folder.empty()) return std::string();
-      const auto found = diffusion::locate_recorded_model(identity_of(rec));
+      const auto found = models::locate_recorded_model(identity_of(rec));
       if (!found)
         fail_file(record, std::string("the ") + flag + " of the run that painted the texture ('" + rec.spec +
                               "') is not on this machine; give --" + flag);
@@ -276,7 +276,7 @@ RunPlan plan_run(PaintCliOptions& o, const GivenFlags& given, const std::vector<
     base = &s.config;
   }
   if (!o.concept_dir.empty())
-    o.depth_model = diffusion::depth_model_for_concept(
+    o.depth_model = models::depth_model_for_concept(
         o.concept_dir,
         given.count("depth-model") || (source && !source->second.depth_model.spec.empty())
             ? std::optional<std::string>(o.depth_model)
@@ -292,11 +292,11 @@ RunPlan plan_run(PaintCliOptions& o, const GivenFlags& given, const std::vector<
   m.command_line = command_line;
   m.mesh = absolute(o.mesh);
   m.mesh_hash = file_content_hash(o.mesh);
-  m.depth_model = record_of(diffusion::identify_model(o.depth_model));
-  if (!o.inpaint_model.empty()) m.inpaint_model = record_of(diffusion::identify_model(o.inpaint_model));
+  m.depth_model = record_of(models::identify_model(o.depth_model));
+  if (!o.inpaint_model.empty()) m.inpaint_model = record_of(models::identify_model(o.inpaint_model));
   if (plan.run.config.diffusion.vae == "tiny")
     m.tiny_vae = record_of(
-        diffusion::identify_model(o.tiny_vae.empty() ? std::string(diffusion::kTinyAutoencoderRepo) : o.tiny_vae));
+        models::identify_model(o.tiny_vae.empty() ? std::string(models::kTinyAutoencoderRepo) : o.tiny_vae));
   m.concept_dir = o.concept_dir.empty() ? "" : absolute(o.concept_dir);
   m.options = {
       o.up, o.unwrap, background_record(o.background), o.turntable_frames, !o.no_view_images, o.allow_external_files};

@@ -12,7 +12,7 @@
 #include "core/error.h"
 #include "core/file_util.h"
 #include "diffusion/clip_text.h"
-#include "diffusion/tokenizer.h"
+#include "models/tokenizer.h"
 #include "diffusion/unet.h"
 #include "diffusion/weights.h"
 #include "io/safetensors.h"
@@ -21,6 +21,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace texture::diffusion {
+using models::ClipTokenizer;
 namespace {
 
 const char* kManifestName = "concept.json";

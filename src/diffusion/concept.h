@@ -27,9 +27,11 @@
 #include <nlohmann/json.hpp>
 #include <torch/nn/module.h>
 
+namespace texture::models {
+class ClipTokenizer;
+}  // namespace texture::models
 namespace texture::diffusion {
 
-class ClipTokenizer;
 class CLIPTextModelImpl;
 class UNet2DConditionModelImpl;
 
@@ -48,7 +50,7 @@ struct ConceptManifest {
   std::vector<ConceptToken> tokens;
   std::int64_t hidden_size = 0;  // text-encoder width the embeddings belong to
   std::string base_model;        // the depth model trained from (path or repo id)
-  // Where base_model resolved to, and its weights' fingerprint (diffusion/model_identity.h):
+  // Where base_model resolved to, and its weights' fingerprint (models/model_identity.h):
   // `paint --concept` finds the same model without --depth-model and refuses another one.
   // Empty in concepts learnt before the record existed.
   std::string base_model_folder;
@@ -83,7 +85,7 @@ Concept load_concept(const std::string& dir);
 // token ids must continue the encoder's table (tokenizer vocabulary == table rows, as a
 // stock SD2 folder has); a hidden-size mismatch or a token the tokenizer already has is an
 // Error naming the concept's files.
-void apply_concept_tokens(const Concept& learned, ClipTokenizer& tokenizer, CLIPTextModelImpl& text_encoder);
+void apply_concept_tokens(const Concept& learned, models::ClipTokenizer& tokenizer, CLIPTextModelImpl& text_encoder);
 
 // Writes a concept folder: everything goes into DIR.tmp-PID first (`extra`, if given, adds
 // more files there, e.g. the trainer state), then replaces DIR, so a reader or a crash never

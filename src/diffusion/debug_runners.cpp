@@ -12,12 +12,13 @@
 #include "diffusion/runtime.h"
 #include "diffusion/schedulers.h"
 #include "diffusion/texture_sampler.h"
-#include "diffusion/tokenizer.h"
+#include "models/tokenizer.h"
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
 #include "diffusion/weights.h"
 
 namespace texture::diffusion {
+using models::ClipTokenizer;
 namespace {
 
 void write(SafetensorsWriter& w, const std::string& path) {

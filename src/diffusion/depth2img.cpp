@@ -6,6 +6,8 @@
 #include "core/error.h"
 
 namespace texture::diffusion {
+using models::ClipTokenizer;
+using models::TokenizerMode;
 namespace {
 
 at::Tensor timestep_tensor(std::int64_t t, const at::Device& device) { return at::full({1}, t, at::TensorOptions(at::kLong).device(device)); }

@@ -16,7 +16,7 @@
 #include "diffusion/clip_text.h"
 #include "diffusion/deep_cache.h"
 #include "diffusion/schedulers.h"
-#include "diffusion/tokenizer.h"
+#include "models/tokenizer.h"
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
 
@@ -58,8 +58,8 @@ at::Tensor run_guided_loop(Scheduler& scheduler, const std::vector<std::int64_t>
 
 // cat([text_encoder(ids(negative)), text_encoder(ids(prompt))]) -> [2, 77, C] float32 (the
 // tokenizer's padded ids, in `mode`).
-at::Tensor encode_prompt_pair(const ClipTokenizer& tokenizer, CLIPTextModelImpl& text_encoder, const std::string& prompt,
-                              const std::string& negative_prompt, TokenizerMode mode = TokenizerMode::HfSd2);
+at::Tensor encode_prompt_pair(const models::ClipTokenizer& tokenizer, CLIPTextModelImpl& text_encoder, const std::string& prompt,
+                              const std::string& negative_prompt, models::TokenizerMode mode = models::TokenizerMode::HfSd2);
 
 // vae.encode(2 * image - 1) -> scaling_factor * (mean + std * posterior_noise), float32.
 at::Tensor encode_image_latents(AutoencoderKLImpl& vae, const at::Tensor& image01, const at::Tensor& posterior_noise,
@@ -75,7 +75,7 @@ struct Depth2ImgModels {
   UNet2DConditionModelImpl* unet = nullptr;  // in_channels = latent + 1
   AutoencoderKLImpl* vae = nullptr;
   CLIPTextModelImpl* text_encoder = nullptr;
-  const ClipTokenizer* tokenizer = nullptr;
+  const models::ClipTokenizer* tokenizer = nullptr;
 };
 
 struct Depth2ImgRequest {
@@ -87,7 +87,7 @@ struct Depth2ImgRequest {
   double strength = 0.8;
   std::int64_t num_inference_steps = 50;
   double guidance_scale = 7.5;
-  TokenizerMode tokenizer_mode = TokenizerMode::HfSd2;
+  models::TokenizerMode tokenizer_mode = models::TokenizerMode::HfSd2;
 };
 
 struct Depth2ImgResult {

@@ -9,12 +9,13 @@
 
 #include "core/error.h"
 #include "diffusion/image_tensor.h"
-#include "diffusion/model_folder.h"
+#include "models/model_folder.h"
 #include "diffusion/photo_networks.h"
 #include "diffusion/runtime.h"
 #include "diffusion/weights.h"
 
 namespace texture::diffusion {
+using models::resolve_model_location;
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 

@@ -16,12 +16,12 @@
 #include "diffusion/concept.h"
 #include "diffusion/deep_cache.h"
 #include "diffusion/image_tensor.h"
-#include "diffusion/model_folder.h"
+#include "models/model_folder.h"
 #include "diffusion/runtime.h"
 #include "diffusion/schedulers.h"
 #include "diffusion/texture_sampler.h"
 #include "diffusion/tiny_autoencoder.h"
-#include "diffusion/tokenizer.h"
+#include "models/tokenizer.h"
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
 #include "diffusion/weights.h"
@@ -33,6 +33,7 @@ namespace texture {
 namespace {
 
 using namespace texture::diffusion;
+using namespace texture::models;
 
 std::string scheduler_class(const std::string& name) {
   if (name == "pndm") return "PNDMScheduler";

@@ -1,11 +1,13 @@
 #include "render/camera.h"
 
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include <Eigen/Geometry>
 
 #include "core/error.h"
+#include "core/file_util.h"
 
 namespace texture {
 namespace {
@@ -144,6 +146,29 @@ ViewSpec parse_view_spec(const std::string& text) {
   if (!(values[2] > 0.f)) fail("--view " + text + ": the radius must be positive");
   if (values[1] < 0.f || values[1] > 180.f) fail("--view " + text + ": the polar angle must be in [0, 180]");
   return ViewSpec{values[0], values[1], values[2]};
+}
+
+std::vector<ViewSpec> parse_view_list(const std::string& text) {
+  std::string list = text;
+  if (std::filesystem::is_regular_file(text)) {
+    list.clear();
+    std::stringstream file(read_file_text(text));
+    std::string line;
+    while (std::getline(file, line)) {
+      const auto hash = line.find('#');
+      if (hash != std::string::npos) line.resize(hash);
+      line.erase(0, line.find_first_not_of(" \t\r"));
+      line.erase(line.find_last_not_of(" \t\r") + 1);
+      if (!line.empty()) list += (list.empty() ? "" : ";") + line;
+    }
+  }
+  std::vector<ViewSpec> views;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ';'))
+    if (!item.empty()) views.push_back(parse_view_spec(item));
+  if (views.empty()) fail("--views " + text + ": no views");
+  return views;
 }
 
 }  // namespace texture

@@ -71,4 +71,8 @@ std::string direction_word(const ViewSpec& view, const CameraConfig& config);
 // angle is outside [0, 180].
 ViewSpec parse_view_spec(const std::string& text);
 
+// --views: "AZ,POLAR,R;AZ,POLAR,R;..." or a file with one view a line ('#' starts a comment).
+// Throws Error when the list holds no view.
+std::vector<ViewSpec> parse_view_list(const std::string& text);
+
 }  // namespace texture

@@ -24,11 +24,11 @@
 #include "diffusion/clip_text.h"
 #include "diffusion/concept.h"
 #include "diffusion/image_tensor.h"
-#include "diffusion/model_folder.h"
-#include "diffusion/model_identity.h"
+#include "models/model_folder.h"
+#include "models/model_identity.h"
 #include "diffusion/runtime.h"
 #include "diffusion/schedulers.h"
-#include "diffusion/tokenizer.h"
+#include "models/tokenizer.h"
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
 #include "transfer/dataset.h"
@@ -40,6 +40,7 @@ namespace texture {
 namespace {
 
 using namespace texture::diffusion;
+using namespace texture::models;
 
 std::string canonical_model(const std::string& spec) {
   std::error_code ec;

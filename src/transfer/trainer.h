@@ -34,7 +34,6 @@ namespace at {
 class Tensor;  // libtorch stays out of headers outside diffusion/; encode_prompt's callers include ATen
 }  // namespace at
 namespace texture::diffusion {
-class ClipTokenizer;
 class CLIPTextModelImpl;
 class UNet2DConditionModelImpl;
 }  // namespace texture::diffusion

@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -283,6 +284,28 @@ TEST(BatchCli, BadManifestIsOneLineExitTwoAndNothingWritten) {
   const auto status = test::run_cli("batch status " + shell_quote((dir / "out").string()));
   EXPECT_EQ(status.exit_code, 1);
   EXPECT_NE(status.err.find("not a batch folder"), std::string::npos) << status.err;
+}
+
+// A model folder that is not there would fail every item on its own: the batch stops before
+// any item instead, as for a bad manifest (one line, exit 2, nothing written).
+TEST(BatchCli, MissingModelFolderStopsTheBatchBeforeAnyItem) {
+  const fs::path dir = test::temp_dir("batch_cli_missing_model");
+  fs::remove_all(dir / "out");
+  test::write_text(dir / "m.jsonl", "{\"id\": \"a\", \"mesh\": \"" + cow().string() +
+                                        "\", \"prompt\": \"a cow\"}\n{\"id\": \"b\", \"mesh\": \"" +
+                                        cow().string() + "\", \"prompt\": \"a red cow\"}\n");
+  std::vector<std::string> flags = common_flags(dir);
+  const auto depth = std::find(flags.begin(), flags.end(), "--depth-model");
+  ASSERT_NE(depth, flags.end());
+  *(depth + 1) = (dir / "no-such-model").string();
+  const auto r = test::run_cli("batch run " + shell_quote((dir / "m.jsonl").string()) + " -o " +
+                                   shell_quote((dir / "out").string()) + joined(flags),
+                               600);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.err.rfind("error: batch: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("no-such-model"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out")) << "nothing is written";
 }
 
 TEST(BatchCli, SubmitDryRunWritesTheArrayScript) {

@@ -1,4 +1,5 @@
-// `texture paint --fast` (issue 23) through the binary with tiny random-weight models: the preset
+// `texture paint --fast` and `texture edit --fast` (issue 23) through the binary with tiny
+// random-weight models: the preset
 // (DeepCache every 3 steps, DPM-Solver++ 15 steps, the tiny VAE given with --tiny-vae) is
 // recorded in run.json, so `--resume RUN` alone keeps it; it is on the report page; another
 // tiny VAE on resume is a one-line error; without a tiny VAE --fast says so and uses the full
@@ -62,6 +63,25 @@ TEST(FastPaintCli, FastIsRecordedResumedAndReported) {
   EXPECT_NE(page.find("tiny VAE (TAESD)"), std::string::npos);
   const json summary = read_json(run / "summary.json");
   EXPECT_GT(summary["diffusion_parts"].value("unet_cached", 0.0), 0.0) << summary.dump();
+
+  // `texture edit --fast` of the painted run: the same preset, recorded, and resumed from it.
+  const fs::path edit = dir / "edit";
+  const auto e1 = test::run_cli("edit " + q(run / "mesh.obj") + " --texture " + q(run / "texture.png") +
+                                    " --prompt 'a cracked vase' -o " + q(edit) + " --fast --tiny-vae " + q(taesd) +
+                                    " --stop-after 1",
+                                600);
+  ASSERT_EQ(e1.exit_code, 0) << e1.err;
+  EXPECT_NE(e1.err.find("DeepCache"), std::string::npos) << e1.err;
+  const json em = read_json(edit / "run.json");
+  EXPECT_EQ(em["command"], "edit");
+  EXPECT_EQ(em["config"]["diffusion"]["cache_interval"], 3);
+  EXPECT_EQ(em["config"]["diffusion"]["vae"], "tiny");
+  EXPECT_EQ(em["config"]["guide"]["num_inference_steps"], 15);
+  const auto e2 = test::run_cli("edit --resume " + q(edit), 600);
+  ASSERT_EQ(e2.exit_code, 0) << e2.err;
+  EXPECT_TRUE(fs::is_regular_file(edit / "texture.png"));
+  EXPECT_NE(test::read_text(edit / "report.html").find("DeepCache: a full UNet pass every 3 steps"),
+            std::string::npos);
 }
 
 TEST(FastPaintCli, WithoutATinyVaeItSaysSoAndUsesTheFullOne) {

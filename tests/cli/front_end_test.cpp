@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <string>
 
+#include "cli/paint_cli_fixtures.h"
 #include "support/test_support.h"
 
 namespace texture {
@@ -50,9 +51,17 @@ std::string run_capture(const std::string &cmd) {
 TEST(FrontEnd, LightCommandsDoNotLoadLibtorch) {
   const std::string mesh = (test::source_dir() / "examples" / "vase.obj").string();
   const auto out = test::temp_dir("front-end-light");
+  // views, tokenize and dataset (from a textured mesh: the bundled vase) need no network either.
+  const std::string vocab = (test::reference_dir() / "tokenizer" / "bpe_simple_vocab_16e6.txt.gz").string();
+  test::write_text(out / "small.json", R"({"transfer": {"dataset_image_size": 64, "dataset_render_size": 96}})");
   for (const std::string args : {std::string("--help"), "info " + shell_quote(mesh),
                                  "convert " + shell_quote(mesh) + " " + shell_quote((out / "v.glb").string()),
-                                 std::string("project --help"), std::string("render --help")}) {
+                                 std::string("project --help"), std::string("render --help"),
+                                 "views " + shell_quote(mesh) + " --render-size 64 --samples 2000 --json",
+                                 "tokenize --vocab " + shell_quote(vocab) + " 'a photo of a vase'",
+                                 "dataset " + shell_quote(mesh) + " --images-per-direction 1 --config " +
+                                     shell_quote((out / "small.json").string()) + " -o " +
+                                     shell_quote((out / "dataset").string())}) {
     const auto r = run_with_loader_log(args);
     EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.err.substr(0, 2000);
     EXPECT_NE(r.err.find("find library="), std::string::npos) << "no loader log for " << args;
@@ -89,9 +98,9 @@ TEST(FrontEnd, NetworkCommandsKeepOutputAndExitStatus) {
   EXPECT_NE(help.out.find("--steps"), std::string::npos) << help.out;
   // A usage error: texture-nn's own exit status and message, through the front
   // end.
-  const auto bad = test::run_cli("tokenize --no-such-option");
+  const auto bad = test::run_cli("learn --no-such-option");
   const std::string direct_err =
-      run_capture(shell_quote(network_binary()) + " tokenize --no-such-option 2>&1 >/dev/null; echo $?");
+      run_capture(shell_quote(network_binary()) + " learn --no-such-option 2>&1 >/dev/null; echo $?");
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_EQ(bad.err + std::to_string(bad.exit_code) + "\n", direct_err);
 }

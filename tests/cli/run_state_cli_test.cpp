@@ -61,6 +61,9 @@ TEST(RunStateCli, ResumeAloneEditOfTheRunAndTheOneLineErrors) {
   EXPECT_EQ(m["config"]["camera"]["views"].size(), 2u);
   const auto line = m["command_line"].get<std::vector<std::string>>();
   EXPECT_NE(std::find(line.begin(), line.end(), "--stop-after"), line.end());
+  // A flag is recorded as typed: "--quiet", not "--quiet true".
+  EXPECT_NE(std::find(line.begin(), line.end(), "--quiet"), line.end());
+  EXPECT_EQ(std::find(line.begin(), line.end(), "true"), line.end());
 
   // A folder from before run.json (the same run, copied): the flags are needed,
   // as before.

@@ -21,7 +21,7 @@
 #include "diffusion/concept.h"
 #include "diffusion/runtime.h"
 #include "diffusion/tiny_model.h"
-#include "diffusion/tokenizer.h"
+#include "models/tokenizer.h"
 #include "diffusion/torch_compat.h"
 #include "diffusion/unet.h"
 #include "io/safetensors.h"
@@ -29,6 +29,7 @@
 
 namespace texture::diffusion {
 namespace {
+using namespace texture::models;
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 

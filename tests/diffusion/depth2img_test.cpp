@@ -14,6 +14,7 @@
 
 namespace texture::diffusion {
 namespace {
+using namespace texture::models;
 
 namespace fs = std::filesystem;
 

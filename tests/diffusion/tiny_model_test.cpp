@@ -14,13 +14,14 @@
 #include "diffusion/clip_text.h"
 #include "diffusion/runtime.h"
 #include "diffusion/tiny_model.h"
-#include "diffusion/tokenizer.h"
+#include "models/tokenizer.h"
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {
 namespace {
+using namespace texture::models;
 namespace fs = std::filesystem;
 
 nlohmann::json read_json(const fs::path& p) {

@@ -12,8 +12,8 @@
 #include "core/error.h"
 #include "diffusion/clip_text.h"
 #include "diffusion/concept.h"
-#include "diffusion/model_folder.h"
-#include "diffusion/tokenizer.h"
+#include "models/model_folder.h"
+#include "models/tokenizer.h"
 #include "diffusion/torch_compat.h"
 #include "diffusion/unet.h"
 #include "pipeline/pipeline_fixtures.h"
@@ -23,6 +23,7 @@ namespace texture {
 namespace {
 namespace fs = std::filesystem;
 using namespace texture::diffusion;
+using namespace texture::models;
 
 std::string depth_model() { return (test::tiny_models_dir() / "depth").string(); }
 

@@ -1,6 +1,6 @@
 // Model folders: a diffusers folder by path, the Hugging Face cache layout by repo id (offline),
 // fp16 weight variants, and a clear Error for every wrong folder.
-#include "diffusion/model_folder.h"
+#include "models/model_folder.h"
 
 #include <cstdlib>
 #include <fstream>
@@ -10,7 +10,7 @@
 #include "core/error.h"
 #include "support/test_support.h"
 
-namespace texture::diffusion {
+namespace texture::models {
 namespace {
 
 namespace fs = std::filesystem;
@@ -118,4 +118,4 @@ TEST(ModelFolder, WrongFoldersAreClearErrors) {
 }
 
 }  // namespace
-}  // namespace texture::diffusion
+}  // namespace texture::models

@@ -1,4 +1,4 @@
-#include "diffusion/tokenizer.h"
+#include "models/tokenizer.h"
 
 #include <cctype>
 #include <filesystem>
@@ -14,7 +14,7 @@
 #include "core/error.h"
 #include "core/file_util.h"
 
-namespace texture::diffusion {
+namespace texture::models {
 namespace {
 
 namespace fs = std::filesystem;
@@ -620,4 +620,4 @@ std::vector<std::int64_t> ClipTokenizer::tokenize_padded(const std::string& text
   return out;
 }
 
-}  // namespace texture::diffusion
+}  // namespace texture::models

@@ -16,7 +16,7 @@
 #include <unordered_map>
 #include <vector>
 
-namespace texture::diffusion {
+namespace texture::models {
 
 enum class TokenizerMode { HfSd2, HfSd1, OpenAI };
 TokenizerMode parse_tokenizer_mode(const std::string& name);  // "sd2" | "sd1" | "openai"
@@ -72,4 +72,4 @@ class ClipTokenizer {
 // single spaces and stripped, then Unicode lower case.
 std::string clip_clean_text(const std::string& text, bool openai_unescape);
 
-}  // namespace texture::diffusion
+}  // namespace texture::models

@@ -15,7 +15,7 @@
 #include <optional>
 #include <string>
 
-namespace texture::diffusion {
+namespace texture::models {
 
 struct ModelIdentity {
   std::string spec;          // as given: a folder or ORG/NAME[@REV]
@@ -51,4 +51,4 @@ ModelIdentity concept_base_model(const std::string& concept_dir);
 std::string depth_model_for_concept(const std::string& concept_dir, const std::optional<std::string>& given,
                                     const std::string& fallback);
 
-}  // namespace texture::diffusion
+}  // namespace texture::models

@@ -1,7 +1,7 @@
 // CLIP tokenizer against tests/fixtures/reference/tokenizer/token_vectors.json: all 34 strings in
 // every mode the file gives (OpenAI SimpleTokenizer, transformers SD2 and SD1 configurations),
 // from the OpenAI gz vocabulary and from a Hugging Face vocab.json + merges.txt folder.
-#include "diffusion/tokenizer.h"
+#include "models/tokenizer.h"
 
 #include <fstream>
 
@@ -12,7 +12,7 @@
 #include "core/file_util.h"
 #include "support/test_support.h"
 
-namespace texture::diffusion {
+namespace texture::models {
 namespace {
 
 namespace fs = std::filesystem;
@@ -137,9 +137,9 @@ TEST(ClipTokenizer, BadVocabularyFilesAreErrors) {
 }
 
 }  // namespace
-}  // namespace texture::diffusion
+}  // namespace texture::models
 
-namespace texture::diffusion {
+namespace texture::models {
 namespace {
 
 // ftfy.fix_text repeats its fixes until the text stops changing (entities are unescaped each
@@ -155,4 +155,4 @@ TEST(ClipCleanText, MultiplyEscapedEntitiesDecodeAsFtfyAndBasicClean) {
 }
 
 }  // namespace
-}  // namespace texture::diffusion
+}  // namespace texture::models

@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace texture::diffusion {
+namespace texture::models {
 
 // The tiny autoencoder TAESD (diffusers AutoencoderTiny layout: config.json and weights at the
 // repository's root), looked up like the pipelines when diffusion.vae is "tiny".
@@ -42,4 +42,4 @@ struct ModelFolder {
                           int unet_in_channels = 0);
 };
 
-}  // namespace texture::diffusion
+}  // namespace texture::models

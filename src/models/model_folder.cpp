@@ -1,4 +1,4 @@
-#include "diffusion/model_folder.h"
+#include "models/model_folder.h"
 
 #include <cctype>
 #include <cstdlib>
@@ -7,7 +7,7 @@
 #include "core/error.h"
 #include "core/file_util.h"
 
-namespace texture::diffusion {
+namespace texture::models {
 namespace {
 
 namespace fs = std::filesystem;
@@ -160,4 +160,4 @@ ModelFolder ModelFolder::open(const std::string& spec, const std::string& expect
   return m;
 }
 
-}  // namespace texture::diffusion
+}  // namespace texture::models

@@ -1,4 +1,4 @@
-#include "diffusion/model_identity.h"
+#include "models/model_identity.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -10,11 +10,11 @@
 #include "core/content_hash.h"
 #include "core/error.h"
 #include "core/file_util.h"
-#include "diffusion/model_folder.h"
+#include "models/model_folder.h"
 
 namespace fs = std::filesystem;
 
-namespace texture::diffusion {
+namespace texture::models {
 namespace {
 
 constexpr std::uint64_t kDataSample = 64 * 1024;
@@ -148,4 +148,4 @@ std::string depth_model_for_concept(const std::string& concept_dir, const std::o
   return found->folder;
 }
 
-}  // namespace texture::diffusion
+}  // namespace texture::models

@@ -1,0 +1,126 @@
+// texture.cpp as a library: the one public header.
+//
+//   #include <texture/texture.h>
+//   find_package(texture CONFIG REQUIRED)
+//   target_link_libraries(app PRIVATE texture::geometry)   # meshes, atlas, rendering, coverage
+//
+// texture::geometry needs no libtorch (its programs do not load it). Painting is the CLI's
+// today (`texture paint`; a run folder it writes is what `paint` here will resume): see
+// docs/LIBRARY.md for what the library covers and what is planned.
+//
+// C++17; no libtorch or Eigen types. Every function throws std::runtime_error with a one-line
+// message naming the file or argument and the problem ("PATH: problem"), as the CLI prints it.
+// Coordinates follow the CLI: Y up; a mesh is normalised as `texture paint` normalises it
+// (centred, scaled into the unit sphere's method size) before it is rendered.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+// What the shared library exports; everything else in it is hidden.
+#if defined(_WIN32)
+#define TEXTURE_API
+#else
+#define TEXTURE_API __attribute__((visibility("default")))
+#endif
+
+namespace texture::api {
+
+// The library's version, as `texture --version` prints it.
+TEXTURE_API std::string version();
+
+// An image of floats in [0, 1], row-major, row 0 at the top, channels interleaved.
+struct TEXTURE_API Image {
+  int width = 0, height = 0, channels = 0;
+  std::vector<float> pixels;
+
+  float at(int x, int y, int c) const { return pixels[(static_cast<std::size_t>(y) * width + x) * channels + c]; }
+  static Image load(const std::string& path);  // PNG or JPEG (EXIF orientation applied)
+  void save_png(const std::string& path) const;
+};
+
+struct MeshLoadSettings {
+  std::string up = "y";               // the file's up axis: "y" or "z" (rotated to Y-up)
+  bool load_textures = true;          // the base-colour images the materials name
+  bool allow_external_files = false;  // textures outside the mesh's folder
+};
+
+struct UnwrapStats {
+  int charts = 0;
+  double utilization = 0;  // texel centres the charts cover, of all texels
+  double seconds = 0;
+};
+
+// A triangle mesh with optional UVs, normals and a base-colour texture. Copyable and movable.
+class TEXTURE_API Mesh {
+ public:
+  // OBJ (+MTL), PLY, OFF, STL, glTF, GLB; the file is checked first (docs/ARCHITECTURE.md).
+  static Mesh load(const std::string& path, const MeshLoadSettings& settings = {});
+
+  Mesh();
+  Mesh(const Mesh& other);
+  Mesh(Mesh&& other) noexcept;
+  Mesh& operator=(const Mesh& other);
+  Mesh& operator=(Mesh&& other) noexcept;
+  ~Mesh();
+
+  std::size_t vertex_count() const;
+  std::size_t face_count() const;
+  bool has_uvs() const;
+  bool has_texture() const;
+  std::vector<float> positions() const;     // x, y, z per vertex
+  std::vector<std::int32_t> faces() const;  // three vertex indices per triangle, counter-clockwise
+  std::vector<float> uvs() const;           // u, v per UV corner (v up); empty without UVs
+  Image texture() const;                    // the first material's base colour; empty without one
+
+  // A new UV atlas for a `texture_size` square texture (METHOD.md s2), replacing any UVs.
+  UnwrapStats unwrap(int texture_size = 1024);
+  // OBJ (+ MTL + PNG) or GLB, by the extension; `texture` (3 channels) becomes the base colour,
+  // else the mesh's own texture when it has one.
+  void save(const std::string& path, const Image* texture = nullptr) const;
+
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// A camera on the orbit around the normalised mesh, as the CLI's --view AZ,POLAR,R.
+struct View {
+  float azimuth_deg = 0;
+  float polar_deg = 60;  // 0 = from above, 90 = from the side
+  float radius = 1.5f;
+};
+TEXTURE_API std::vector<View> default_views();                       // the method's painting schedule (METHOD.md s3)
+TEXTURE_API std::vector<View> parse_views(const std::string& text);  // "AZ,POLAR,R;..." or a file, as --views
+
+enum class RenderOutput {
+  color,   // the texture (given, else the mesh's) over `background`
+  depth,   // the reference's normalised depth: 0 background, object in [0.5, 1], 1 nearest
+  normal,  // z of the camera-space normal, clamped to [0, 1]
+  mask,    // 1 object, 0 background
+};
+struct RenderSettings {
+  int size = 512;
+  RenderOutput output = RenderOutput::color;
+  const Image* texture = nullptr;  // colour: overrides the mesh's texture (needs UVs)
+  float background[3] = {1, 1, 1};
+};
+// One view of the normalised mesh, as `texture render` draws it: 3 channels for colour, else 1.
+TEXTURE_API Image render(const Mesh& mesh, const View& view, const RenderSettings& settings = {});
+
+struct Coverage {
+  double unseen_fraction = 0;    // of the surface visible from outside, seen by no view
+  double grazing_fraction = 0;   // ... seen only at grazing angles
+  double enclosed_fraction = 0;  // of the whole surface, seen from no direction outside the mesh
+  std::vector<View> views;       // the views measured (with `auto_views`, the extra ones appended)
+};
+// How much of the surface `views` see, as `texture views` measures it; with `auto_views`, extra
+// views are added while the unseen or grazing part is above the method's targets.
+TEXTURE_API Coverage coverage(const Mesh& mesh, const std::vector<View>& views, bool auto_views = false);
+
+}  // namespace texture::api

@@ -255,16 +255,10 @@ target_include_directories(texture-nn PRIVATE "${cli_network_root}")
 target_link_libraries(texture-nn PRIVATE texture_cli_light texture_transfer texture_pipeline texture_batch texture_warnings)
 # `texture demo` finds the bundled example here (or beside an installed binary).
 target_compile_definitions(texture-nn PRIVATE TEXTURE_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
-# The front end lists texture-nn's commands in its --help without running it: texture-nn
-# writes their names and descriptions into a generated source at build time.
-set(texture_command_table "${CMAKE_BINARY_DIR}/generated/cli/network_commands.inc")
-add_custom_command(OUTPUT "${texture_command_table}"
-                   COMMAND texture-nn --write-command-table "${texture_command_table}"
-                   DEPENDS texture-nn VERBATIM
-                   COMMENT "Listing texture-nn's commands for the texture front end")
-add_executable(texture "${CMAKE_SOURCE_DIR}/src/cli/front_end.cpp" "${texture_command_table}")
+# The front end lists texture-nn's commands in its --help from cli/network_commands.h, so it
+# builds and links without texture-nn.
+add_executable(texture "${CMAKE_SOURCE_DIR}/src/cli/front_end.cpp")
 target_link_libraries(texture PRIVATE texture_cli_light texture_warnings)
-target_include_directories(texture PRIVATE "${CMAKE_BINARY_DIR}/generated")
 include(cmake/library.cmake)
 install(DIRECTORY examples/ DESTINATION share/texture/examples)
 install(TARGETS texture texture-nn RUNTIME DESTINATION bin)

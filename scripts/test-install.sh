@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The installed library as a user gets it (ctest -R install_package): `cmake --install` of BUILD
 # into a fresh prefix, examples/api configured out of tree with find_package(texture CONFIG) and
-# built against it, its program run on the bundled vase; the torch-free library and program load
-# no libtorch (ldd), and <texture/texture.h> includes no libtorch or Eigen header.
+# built against it, its programs run on the bundled vase (the painting one with tiny models); the
+# torch-free library and program load no libtorch (ldd), and <texture/texture.h> includes no
+# libtorch or Eigen header.
 #   scripts/test-install.sh BUILD
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -37,4 +38,19 @@ done
 mkdir -p "$work/out"
 "$program" "$here/examples/vase.obj" "$work/out"
 for f in view0.png mask0.png mesh.glb; do test -s "$work/out/$f"; done
+
+# Painting through texture::texture, with the installed CLI's tiny random-weight models: two
+# views at 128 px, 20 steps.
+"$prefix/bin/texture" make-tiny-model --kind depth "$work/depth" >/dev/null
+"$prefix/bin/texture" make-tiny-model --kind inpaint --seed 1 "$work/inpaint" >/dev/null
+cat >"$work/small.json" <<'JSON'
+{"camera": {"render_size": 128, "views": [{"azimuth_deg": 0, "polar_deg": 60, "radius": 1.5},
+                                          {"azimuth_deg": 180, "polar_deg": 60, "radius": 1.5}]},
+ "crop": {"image_size": 64}, "atlas": {"texture_size": 64},
+ "guide": {"num_inference_steps": 20, "dtype": "fp32"}}
+JSON
+OMP_WAIT_POLICY=PASSIVE "$work/examples/paint_with_progress" "$here/examples/vase.obj" "$work/run" "a glazed vase" \
+  "$work/depth" "$work/inpaint" "$work/small.json" 2>"$work/paint.log"
+grep -Eq "view 2/2  step +([0-9]+)/\1" "$work/paint.log" || { cat "$work/paint.log" >&2; exit 1; }
+test -s "$work/run/texture.png"
 echo "test-install: ok ($prefix)"

@@ -28,9 +28,10 @@ function(texture_tests layer)
   if(NOT layer MATCHES "^(core|image|geometry)$")
     target_link_libraries(texture_${layer}_tests PRIVATE texture_io)  # tests load meshes / fixtures
   endif()
-  # Layers above io have tests that run the CLI; the bottom layers' tests never need it.
+  # Layers above io have tests that run the CLI (both binaries: texture hands network commands
+  # to texture-nn); the bottom layers' tests never need it.
   if(NOT layer MATCHES "^(core|image|geometry)$")
-    add_dependencies(texture_${layer}_tests texture)
+    add_dependencies(texture_${layer}_tests texture texture-nn)
   endif()
   gtest_discover_tests(texture_${layer}_tests DISCOVERY_TIMEOUT 120
                        PROPERTIES TIMEOUT 900 LABELS ${layer} ENVIRONMENT "${TEXTURE_TEST_ENV}")
@@ -65,13 +66,24 @@ add_test(NAME layering_probe_control_compiles
 set_tests_properties(layering_probe_control_compiles PROPERTIES LABELS layering)
 # Two builds in one build folder at once would race on its ninja log.
 set_tests_properties(layering_probe_fails layering_probe_control_compiles PROPERTIES RESOURCE_LOCK build_folder)
+# The torch-free front end builds without texture-nn: nothing texture-nn is made of is an input of
+# `texture` (it lists texture-nn's commands from cli/network_commands.h).
+if(CMAKE_GENERATOR STREQUAL "Ninja")
+  add_test(NAME front_end_builds_alone COMMAND ${CMAKE_MAKE_PROGRAM} -C ${CMAKE_BINARY_DIR} -t inputs texture)
+  set_tests_properties(front_end_builds_alone PROPERTIES LABELS layering
+                       FAIL_REGULAR_EXPRESSION "texture-nn|nn_binary|libtexture_(diffusion|pipeline|transfer|paint_adam)\\.a|libtorch")
+endif()
 
 # The public library (include/texture/texture.h) as a program uses it: the shared
 # texture::geometry and the test support, no layer's headers.
 add_executable(texture_api_tests api/library_api_test.cpp)
 target_link_libraries(texture_api_tests PRIVATE texture::geometry texture_test_support GTest::gtest_main)
-add_dependencies(texture_api_tests texture)
+add_dependencies(texture_api_tests texture)  # `texture render` and `views`: torch-free
 gtest_discover_tests(texture_api_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS api ENVIRONMENT "${TEXTURE_TEST_ENV}")
+add_executable(texture_api_paint_tests api/library_paint_test.cpp)
+target_link_libraries(texture_api_paint_tests PRIVATE texture::texture texture_test_support GTest::gtest_main)
+add_dependencies(texture_api_paint_tests texture texture-nn)
+gtest_discover_tests(texture_api_paint_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS api ENVIRONMENT "${TEXTURE_TEST_ENV}")
 # ... and as a user installs it: cmake --install, find_package, examples/api built out of tree.
 add_test(NAME install_package COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/test-install.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(install_package PROPERTIES LABELS api RESOURCE_LOCK build_folder)
@@ -83,7 +95,7 @@ if(cli_test_sources)
   target_link_libraries(texture_cli_tests PRIVATE texture_transfer texture_pipeline texture_test_support GTest::gtest_main)
   target_sources(texture_cli_tests PRIVATE "${CMAKE_SOURCE_DIR}/src/cli/error_print.cpp")  # one_line_error
   target_include_directories(texture_cli_tests PRIVATE "${cli_light_root}")
-  add_dependencies(texture_cli_tests texture)
+  add_dependencies(texture_cli_tests texture texture-nn)
   gtest_discover_tests(texture_cli_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS cli ENVIRONMENT "${TEXTURE_TEST_ENV}")
 endif()
 # batch (`texture batch`): manifest, claims, status; its CLI tests are in tests/cli.

@@ -8,3 +8,6 @@ find_package(texture 0.1 CONFIG REQUIRED)
 
 add_executable(unwrap_and_render unwrap_and_render.cpp)
 target_link_libraries(unwrap_and_render PRIVATE texture::geometry)
+
+add_executable(paint_with_progress paint_with_progress.cpp)
+target_link_libraries(paint_with_progress PRIVATE texture::texture)

@@ -3,10 +3,11 @@
 //   #include <texture/texture.h>
 //   find_package(texture CONFIG REQUIRED)
 //   target_link_libraries(app PRIVATE texture::geometry)   # meshes, atlas, rendering, coverage
+//   target_link_libraries(app PRIVATE texture::texture)    # ... and painting (libtorch)
 //
-// texture::geometry needs no libtorch (its programs do not load it). Painting is the CLI's
-// today (`texture paint`; a run folder it writes is what `paint` here will resume): see
-// docs/LIBRARY.md for what the library covers and what is planned.
+// texture::geometry needs no libtorch (its programs do not load it); the painting functions at
+// the end are texture::texture's (a program that calls them and links only texture::geometry
+// does not link). docs/LIBRARY.md.
 //
 // C++17; no libtorch or Eigen types. Every function throws std::runtime_error with a one-line
 // message naming the file or argument and the problem ("PATH: problem"), as the CLI prints it.
@@ -16,6 +17,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -122,5 +124,44 @@ struct Coverage {
 // How much of the surface `views` see, as `texture views` measures it; with `auto_views`, extra
 // views are added while the unseen or grazing part is above the method's targets.
 TEXTURE_API Coverage coverage(const Mesh& mesh, const std::vector<View>& views, bool auto_views = false);
+
+// ---- Painting: texture::texture only (it links libtorch) ----------------------------------
+
+struct PaintProgress {
+  int view = 0, views = 0;  // the view being painted (0-based), of how many
+  int step = 0, steps = 0;  // sampling steps done in it (1 .. steps)
+};
+
+struct PaintSettings {
+  std::string prompt;  // required; each view's direction word is appended (METHOD.md s4.1)
+  std::string negative_prompt;
+  long long seed = 0;
+  std::vector<View> views;  // empty: the method's schedule
+  std::string config_file;  // MethodConfig keys (JSON or YAML), as `texture paint --config`
+  // Diffusers folders or Hugging Face repo ids, found offline in the cache (docs/MODELS.md).
+  std::string depth_model = "stabilityai/stable-diffusion-2-depth";
+  std::string inpaint_model = "stabilityai/stable-diffusion-2-inpainting";
+  bool quiet = true;  // false: the CLI's progress bar and notes on stderr
+
+  std::function<void(const PaintProgress&)> on_progress;  // every sampling step
+  std::function<bool()> should_stop;                      // asked before each view: true stops; the run stays resumable
+};
+
+struct PaintResult {
+  bool complete = false;
+  int views_painted = 0;    // by this call
+  std::string run_dir;      // absolute
+  std::string texture_png;  // RUN/texture.png, once complete
+  std::string mesh_glb;     // RUN/mesh.glb: the mesh in its own frame, with the atlas and texture
+};
+
+// Paints the mesh into the new run folder `run_dir`, as `texture paint MESH -o RUN` with these
+// settings would, to the same texture bit for bit. RUN/run.json is written before the first view,
+// so a stopped run continues with resume_paint() or `texture paint --resume RUN`.
+TEXTURE_API PaintResult paint(const std::string& mesh_path, const std::string& run_dir, const PaintSettings& settings);
+
+// Continues a stopped run (of paint() or `texture paint`) from RUN/run.json; of `settings` only
+// quiet and the callbacks are used.
+TEXTURE_API PaintResult resume_paint(const std::string& run_dir, const PaintSettings& settings = {});
 
 }  // namespace texture::api

@@ -79,8 +79,7 @@ void setup_augment(CLI::App& app) {
                   "training probability, transfer.augment_probability)")
       ->check(CLI::IsMember({"spectral", "axis", "both", "random"}));
   add_allow_external_files(*cmd, args->allow_external_files);
-  cmd->add_option("--up", args->up, "Up axis of the input: y (default) or z (rotated to Y-up)")
-      ->check(CLI::IsMember({"y", "z"}));
+  add_up_axis(*cmd, args->up);
   cmd->add_option("--config", args->config, "Method config JSON (transfer and geometry sections)");
   cmd->callback([args] { augment(*args); });
 }

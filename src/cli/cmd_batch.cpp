@@ -14,6 +14,7 @@
 #include "batch/manifest.h"
 #include "batch/slurm.h"
 #include "cli/batch_command.h"
+#include "cli/network_commands.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/file_util.h"
@@ -155,7 +156,7 @@ void submit_command(BatchRunOptions& o, const SubmitOptions& s, const CLI::App& 
 }
 
 void setup(CLI::App& app) {
-  auto* batch = app.add_subcommand("batch", "Texture many meshes: a manifest, on one machine or a Slurm cluster");
+  auto* batch = app.add_subcommand("batch", network_command_description("batch"));
   batch->require_subcommand(1);
 
   auto run_options = std::make_shared<BatchRunOptions>();

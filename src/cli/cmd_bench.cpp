@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "cli/network_commands.h"
 #include "cli/registry.h"
 #include "diffusion/bench.h"
 
@@ -14,7 +15,7 @@ namespace {
 void setup_bench(CLI::App& app) {
   auto o = std::make_shared<diffusion::BenchOptions>();
   auto json = std::make_shared<bool>(false);
-  auto* cmd = app.add_subcommand("bench", "Measure the networks: seconds per call, GFLOP/s, peak RSS");
+  auto* cmd = app.add_subcommand("bench", network_command_description("bench"));
   cmd->add_option("what", o->what,
                   "unet (CFG batch 2, 64x64 latent, 77 tokens) | vae-encode | vae-decode | text-encoder | attention | "
                   "load | train-step (UNet forward + backward + AdamW, batch 1, fp32 master weights) | "

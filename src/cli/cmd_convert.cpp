@@ -38,8 +38,7 @@ void setup_convert(CLI::App& app) {
   cmd->add_option("IN", args->in, std::string("Input mesh (") + supported_mesh_extensions() + ")")->required();
   cmd->add_option("OUT", args->out, "Output mesh (.obj or .glb)")->required();
   add_allow_external_files(*cmd, args->allow_external_files);
-  cmd->add_option("--up", args->up, "Up axis of the input: y (default) or z (rotated to Y-up)")
-      ->check(CLI::IsMember({"y", "z"}));
+  add_up_axis(*cmd, args->up);
   cmd->add_flag("--normalized", args->normalized,
                 "Write the normalised frame the painter works in (mean-centred, scaled to 0.6, +0.25 y) "
                 "instead of the input's frame");

@@ -188,8 +188,7 @@ void setup_dataset(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "Random seed (the same seed gives the same data set as `texture learn`)");
   cmd->add_option("--config", args->config, "Method config JSON / YAML (transfer, camera, crop, geometry sections)");
   add_allow_external_files(*cmd, args->allow_external_files);
-  cmd->add_option("--up", args->up, "Up axis of the file: y (default) or z (rotated to Y-up)")
-      ->check(CLI::IsMember({"y", "z"}));
+  add_up_axis(*cmd, args->up);
   cmd->callback([args] { run_dataset(*args); });
 }
 

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "cli/debug_registry.h"
+#include "cli/network_commands.h"
 #include "cli/registry.h"
 
 namespace texture::cli {
@@ -21,7 +22,7 @@ std::map<std::string, Setup>& debug_commands() {
 }
 
 void setup_debug(CLI::App& app) {
-  auto* debug = app.add_subcommand("debug", "Verification tools: run one component on a fixture, inspect files");
+  auto* debug = app.add_subcommand("debug", network_command_description("debug"));
   debug->require_subcommand(1);
   auto* run = debug->add_subcommand(
       "run", "Run one component on a reference case file and write its outputs (safetensors)");

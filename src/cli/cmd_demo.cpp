@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "cli/network_commands.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -125,7 +126,7 @@ void run_demo(const DemoArgs& args) {
 
 void setup_demo(CLI::App& app) {
   auto args = std::make_shared<DemoArgs>();
-  auto* cmd = app.add_subcommand("demo", "Paint the bundled example mesh end to end (tiny random-weight models when no real weights are present)");
+  auto* cmd = app.add_subcommand("demo", network_command_description("demo"));
   cmd->add_option("-o,--output", args->out_dir, "Output directory (default: demo-out)");
   cmd->add_option("--mesh", args->mesh, "Use this mesh instead of the bundled example");
   cmd->add_option("--prompt", args->prompt, "Prompt")->capture_default_str();

@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "cli/network_commands.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "diffusion/depth_estimator.h"
@@ -52,7 +53,7 @@ void run_depth(const DepthArgs& a) {
 
 void setup_depth(CLI::App& app) {
   auto a = std::make_shared<DepthArgs>();
-  auto* cmd = app.add_subcommand("depth", "Estimate the depth of a photo (DPT, as depth2img conditions on it)");
+  auto* cmd = app.add_subcommand("depth", network_command_description("depth"));
   cmd->add_option("IMAGE", a->image, "photo (PNG / JPEG)")->required();
   cmd->add_option("-o,--output", a->out, "depth PNG (near = white)")->required();
   cmd->add_option("--depth-estimator", a->model,
@@ -72,7 +73,7 @@ struct SegmentArgs {
 
 void setup_segment(CLI::App& app) {
   auto a = std::make_shared<SegmentArgs>();
-  auto* cmd = app.add_subcommand("segment", "Cut the salient object out of a photo (U^2-Net mask)");
+  auto* cmd = app.add_subcommand("segment", network_command_description("segment"));
   cmd->add_option("IMAGE", a->image, "photo (PNG / JPEG)")->required();
   cmd->add_option("-o,--output", a->out, "mask PNG (object = white)")->required();
   cmd->add_option("--saliency-model", a->model, "U^2-Net folder with model.safetensors (docs/MODELS.md)")->required();

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "cli/paint_options.h"
+#include "cli/network_commands.h"
 #include "cli/registry.h"
 #include "cli/run_state.h"
 #include "core/error.h"
@@ -107,7 +108,7 @@ void run(EditOptions e, const GivenFlags& given, const std::vector<std::string>&
 
 void setup(CLI::App& app) {
   auto e = std::make_shared<EditOptions>();
-  auto* cmd = app.add_subcommand("edit", "Refine an existing texture by text, or repaint around scribbles");
+  auto* cmd = app.add_subcommand("edit", network_command_description("edit"));
   add_paint_options(*cmd, e->paint);
   cmd->add_option("--texture", e->texture, "The mesh's current texture atlas (PNG/JPEG); optional with --resume");
   cmd->add_option("--scribble", e->scribble, "The same atlas with the user's scribbles (scribble editing)");

@@ -74,8 +74,7 @@ void setup_info(CLI::App& app) {
   cmd->add_option("MESH", args->mesh, std::string("Mesh file (") + supported_mesh_extensions() + ")")->required();
   cmd->add_flag("--json", args->json, "Print JSON instead of text");
   add_allow_external_files(*cmd, args->allow_external_files);
-  cmd->add_option("--up", args->up, "Up axis of the file: y (default) or z (rotated to Y-up)")
-      ->check(CLI::IsMember({"y", "z"}));
+  add_up_axis(*cmd, args->up);
   cmd->callback([args] { print_info(*args); });
 }
 

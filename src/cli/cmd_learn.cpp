@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "cli/mesh_flags.h"
+#include "cli/network_commands.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -136,8 +137,7 @@ void run(const LearnArgs& a) {
 
 void setup(CLI::App& app) {
   auto a = std::make_shared<LearnArgs>();
-  auto* cmd = app.add_subcommand(
-      "learn", "Learn a textured mesh or a few photos as a concept for `paint --concept` (texture transfer)");
+  auto* cmd = app.add_subcommand("learn", network_command_description("learn"));
   cmd->add_option("mesh", a->mesh, "Textured mesh (OBJ+MTL with map_Kd, or GLB with a base-colour texture)");
   cmd->add_option("--images", a->photos.images,
                   "Photos of an object instead of a mesh: folders (their PNG / JPEG files) or image files");
@@ -169,7 +169,7 @@ void setup(CLI::App& app) {
                 "Recompute UNet block activations in the backward pass (less memory, ~1 more forward)");
   cmd->add_option("--config", a->config_file, "Config file (JSON or YAML) with MethodConfig keys");
   add_allow_external_files(*cmd, a->allow_external_files);
-  cmd->add_option("--up", a->up, "Up axis of the input mesh: y | z")->check(CLI::IsMember({"y", "z"}));
+  add_up_axis(*cmd, a->up);
   cmd->add_option("--threads", a->threads, "Intra-op threads (0 = all cores)");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress output");
   cmd->callback([a] { run(*a); });

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "cli/network_commands.h"
 #include "cli/registry.h"
 #include "diffusion/runtime.h"
 #include "diffusion/tiny_autoencoder.h"
@@ -24,8 +25,7 @@ struct MakeArgs {
 
 void setup_make_tiny_model(CLI::App& app) {
   auto args = std::make_shared<MakeArgs>();
-  auto* cmd = app.add_subcommand("make-tiny-model",
-                                 "Write a diffusers model folder (SD2 depth or inpainting layout) with random weights");
+  auto* cmd = app.add_subcommand("make-tiny-model", network_command_description("make-tiny-model"));
   cmd->add_option("--kind", args->kind,
                   "depth (5-channel UNet) or inpaint (9-channel UNet) pipelines; dpt-hybrid (SD2-depth's "
                   "depth_estimator) or dpt (Intel/dpt-large layout) depth estimators; u2netp or u2net saliency; "

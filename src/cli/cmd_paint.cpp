@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "cli/paint_options.h"
+#include "cli/network_commands.h"
 #include "cli/registry.h"
 #include "cli/run_state.h"
 #include "core/error.h"
@@ -51,7 +52,7 @@ void run(PaintCliOptions o, const GivenFlags& given, const std::vector<std::stri
 
 void setup(CLI::App& app) {
   auto options = std::make_shared<PaintCliOptions>();
-  auto* cmd = app.add_subcommand("paint", "Paint a texture for a mesh from a text prompt (TEXTure)");
+  auto* cmd = app.add_subcommand("paint", network_command_description("paint"));
   add_paint_options(*cmd, *options);
   cmd->callback([options, cmd] { run(*options, flags_given(*cmd), command_line_of(*cmd)); });
 }

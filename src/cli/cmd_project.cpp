@@ -128,7 +128,7 @@ void setup_project(CLI::App& app) {
       ->check(CLI::IsMember({"direct", "adam"}));
   cmd->add_option("--texture-size", args->texture_size, "Atlas side in texels, a power of two (default 1024)");
   add_allow_external_files(*cmd, args->allow_external_files);
-  cmd->add_option("--up", args->up, "Up axis of the file: y (default) or z")->check(CLI::IsMember({"y", "z"}));
+  add_up_axis(*cmd, args->up);
   cmd->add_option("--config", args->config, "Method config JSON");
   cmd->add_flag("--json", args->json, "Print one JSON line instead of text");
   cmd->callback([args] { run_project(*args); });

@@ -116,8 +116,7 @@ void setup_render(CLI::App& app) {
   cmd->add_option("--size", args->size, "Image side in pixels (default: camera.render_size, 1200)")
       ->check(CLI::Range(1, 16384));
   add_allow_external_files(*cmd, args->allow_external_files);
-  cmd->add_option("--up", args->up, "Up axis of the file: y (default) or z (rotated to Y-up)")
-      ->check(CLI::IsMember({"y", "z"}));
+  add_up_axis(*cmd, args->up);
   cmd->add_option("--background", args->background, "Background colour R,G,B in [0, 1] for --what color");
   cmd->add_option("--config", args->config, "Method config JSON (camera, geometry, default colour)");
   cmd->add_option("-o,--output", args->output, "Output PNG")->required();

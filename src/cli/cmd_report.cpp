@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "cli/mesh_flags.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "io/mesh_io.h"
@@ -66,7 +67,7 @@ void setup_view(CLI::App& app) {
   auto* cmd = app.add_subcommand("view", "Write a self-contained HTML page with an interactive 3D view of a mesh");
   cmd->add_option("MESH", a->mesh, std::string("Mesh file (") + supported_mesh_extensions() + ")")->required();
   cmd->add_option("--texture", a->texture, "Atlas PNG/JPEG to show (default: the mesh's own texture)");
-  cmd->add_option("--up", a->up, "Up axis of the file: y (default) or z")->check(CLI::IsMember({"y", "z"}));
+  add_up_axis(*cmd, a->up);
   cmd->add_option("--config", a->config, "Method config JSON (camera, normalisation)");
   cmd->add_option("-o,--output", a->output, "Output HTML page")->required();
   cmd->callback([a] { run_view(*a); });

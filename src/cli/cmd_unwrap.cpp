@@ -80,8 +80,7 @@ void setup_unwrap(CLI::App& app) {
   cmd->add_flag("--reunwrap", args->reunwrap, "Compute new UVs even when the mesh has its own");
   cmd->add_flag("--json", args->json, "Print one JSON line instead of text");
   add_allow_external_files(*cmd, args->allow_external_files);
-  cmd->add_option("--up", args->up, "Up axis of the file: y (default) or z (rotated to Y-up)")
-      ->check(CLI::IsMember({"y", "z"}));
+  add_up_axis(*cmd, args->up);
   cmd->callback([args] { run_unwrap(*args); });
 }
 

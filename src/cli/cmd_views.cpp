@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <optional>
 
+#include "cli/mesh_flags.h"
 #include "cli/registry.h"
 #include "core/error.h"
 #include "core/method_config.h"
@@ -110,7 +111,7 @@ void setup(CLI::App &app) {
   cmd->add_option("--candidates", o->candidates, "Candidate directions (coverage.candidate_directions)");
   cmd->add_option("--samples", o->samples, "Surface samples (coverage.samples)");
   cmd->add_option("--config", o->config_file, "Config file (JSON or YAML) with MethodConfig keys");
-  cmd->add_option("--up", o->up, "Up axis of the input mesh: y | z")->check(CLI::IsMember({"y", "z"}));
+  add_up_axis(*cmd, o->up);
   cmd->add_flag("--json", o->json, "Print RUN/coverage.json's format instead of a table");
   cmd->callback([o] { run(*o); });
 }

@@ -2,7 +2,7 @@
 // binary holds the torch-free commands only, so that `texture --help`, `info`,
 // `convert`, `render`, ... start without loading libtorch and its ~280 shared
 // libraries. Every other command is listed in
-// --help from the table texture-nn wrote at build time, and runs by exec'ing
+// --help from cli/network_commands.h, and runs by exec'ing
 // texture-nn (the file beside this one) with the same argv: the same pid, stdin
 // / stdout / stderr, signals and exit status, as if the user had run
 // texture-nn.
@@ -17,20 +17,12 @@
 #include <set>
 #include <string>
 
+#include "cli/network_commands.h"
 #include "cli/registry.h"
 
 namespace texture::cli {
 namespace {
 
-struct CommandEntry {
-  const char *name;
-  const char *description;
-};
-// Every command of texture-nn: {"name", "description"}, written by texture-nn
-// --write-command-table.
-const CommandEntry kNetworkBinaryCommands[] = {
-#include "cli/network_commands.inc"
-};
 
 char **saved_argv = nullptr;
 
@@ -68,7 +60,7 @@ void run_in_network_binary() {
 void prepare_binary(int argc, char **argv) {
   saved_argv = argv;
   std::set<std::string> forwarded;
-  for (const CommandEntry &c : kNetworkBinaryCommands) {
+  for (const CommandEntry &c : kNetworkCommands) {
     if (is_command_registered(c.name)) continue;  // torch-free: it runs in this binary
     forwarded.insert(c.name);
     register_command(c.name, [name = std::string(c.name), description = std::string(c.description)](CLI::App &app) {

@@ -47,7 +47,7 @@ void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_out
   cmd.add_option("--mode", o.mode, "Ablation: naive | keep | inpaint | full (guide.mode)");
   cmd.add_option("--dtype", o.dtype, "auto | fp32 | bf16 | fp16 (guide.dtype)");
   cmd.add_option("--solver", o.solver, "Projection solver: direct | adam (projection.solver)");
-  cmd.add_option("--up", o.up, "Up axis of the input mesh: y | z")->check(CLI::IsMember({"y", "z"}));
+  add_up_axis(cmd, o.up);
   add_allow_external_files(cmd, o.allow_external_files);
   cmd.add_flag("--unwrap", o.unwrap, "Compute a new UV atlas even if the mesh has UVs");
   cmd.add_option("--turntable-frames", o.turntable_frames, "Frames of the turntable (0 = none)");

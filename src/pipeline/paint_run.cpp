@@ -162,10 +162,11 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
                       job.painter.trimap_mode == TrimapMode::generation ? "paint" : "edit");
   while (coverage.has_next(state, painter)) {
     const int views = painter.view_count();
-    if (interrupt_requested()) break;
+    if (interrupt_requested() || (job.should_stop && job.should_stop())) break;
     if (job.stop_after_views >= 0 && state.next_view >= job.stop_after_views) break;
     const int v = state.next_view;
     auto on_step = [&](int i, int n) {
+      if (job.on_step) job.on_step(v, views, i, n);
       if (json)
         json->emit("step", static_cast<long>(v) * steps + i,
                    {{"view", v + 1}, {"views", views}, {"step", i}, {"steps", n}});

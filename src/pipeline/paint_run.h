@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 
@@ -41,6 +42,11 @@ struct PaintJob {
   bool save_view_images = true;
   bool quiet = false;
   bool progress_json = false;  // --progress json: JSON lines on stderr (core/json_progress.h) instead of the bar
+  // For library callers (<texture/texture.h>): told of every sampling step, (view, views, step,
+  // steps) with view 0-based; asked before each view whether to stop, which leaves the run
+  // resumable as Ctrl-C does.
+  std::function<void(int, int, int, int)> on_step;
+  std::function<bool()> should_stop;
 };
 
 struct PaintOutcome {

@@ -3,8 +3,8 @@ project(texture_cpp VERSION 0.1.0 LANGUAGES CXX C)
 
 # texture.cpp: one library (a static library per layer, see docs/ARCHITECTURE.md) and the
 # `texture` CLI. Layers, bottom to top:
-#   core -> image -> geometry -> io -> atlas, render -> paint -> paint_adam, models -> diffusion -> pipeline
-#   -> transfer -> cli (torch-free `texture`, and `texture-nn`); api (include/texture/texture.h)
+#   core -> image -> geometry -> io -> atlas, render -> paint -> paint_adam, models -> diffusion,
+#   pipeline -> nn -> transfer -> cli (torch-free `texture`, and `texture-nn`); api (include/texture/texture.h)
 # diffusion is the only layer whose public API includes libtorch headers; torch-free layers
 # (core ... paint, transfer's data set, the light CLI) never link it.
 
@@ -198,8 +198,12 @@ foreach(lib THREE CHARTJS)
 endforeach()
 # batch: `texture batch`'s manifest, claims, status, gallery and Slurm script; torch-free.
 texture_module(batch DEPS texture_report)
-# pipeline: the painting / editing loop that joins paint and diffusion.
-texture_module(pipeline TORCH DEPS texture_paint texture_paint_adam texture_diffusion texture_report)
+# pipeline: the painting / editing loop over the ViewGenerator interface (pipeline/painter.h), run
+# folders and run.json; torch-free.
+texture_module(pipeline DEPS texture_paint texture_report)
+# nn: the diffusion ViewGenerator (networks behind a pimpl) and a batch's loaded models: the
+# libtorch side of painting, above the torch-free pipeline.
+texture_module(nn TORCH DEPS texture_pipeline texture_diffusion texture_paint_adam texture_models)
 # transfer: the training data set is torch-free (`texture dataset`); the trainer is not.
 texture_module(transfer_data DIR transfer EXCLUDE trainer.cpp DEPS texture_paint)
 texture_module(transfer TORCH DIR transfer SOURCES trainer.cpp DEPS texture_transfer_data texture_diffusion)
@@ -235,7 +239,7 @@ list(TRANSFORM TEXTURE_NETWORK_CLI PREPEND "${CMAKE_SOURCE_DIR}/src/cli/" OUTPUT
 list(REMOVE_ITEM cli_light_sources ${cli_network_sources} "${CMAKE_SOURCE_DIR}/src/cli/front_end.cpp")
 set(texture_cli_light_deps texture_transfer_data texture_paint texture_report texture_models CLI11::CLI11)
 texture_record_layer(cli cli "${cli_light_sources}" "${texture_cli_light_deps}" FALSE)
-texture_record_layer(cli_nn cli "${cli_network_sources}" "texture_transfer;texture_pipeline;texture_batch" TRUE)
+texture_record_layer(cli_nn cli "${cli_network_sources}" "texture_transfer;texture_nn;texture_batch" TRUE)
 # The light commands are compiled once, as objects, into both binaries (static registration
 # survives linking objects).
 # The CLI's own headers: those of the network files (and the header-only ones only they use) are
@@ -252,7 +256,7 @@ target_include_directories(texture_cli_light PUBLIC "${cli_light_root}")
 target_link_libraries(texture_cli_light PUBLIC ${texture_cli_light_deps} PRIVATE texture_warnings)
 add_executable(texture-nn ${cli_network_sources})
 target_include_directories(texture-nn PRIVATE "${cli_network_root}")
-target_link_libraries(texture-nn PRIVATE texture_cli_light texture_transfer texture_pipeline texture_batch texture_warnings)
+target_link_libraries(texture-nn PRIVATE texture_cli_light texture_transfer texture_nn texture_batch texture_warnings)
 # `texture demo` finds the bundled example here (or beside an installed binary).
 target_compile_definitions(texture-nn PRIVATE TEXTURE_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 # The front end lists texture-nn's commands in its --help from cli/network_commands.h, so it

@@ -28,7 +28,7 @@ endfunction()
 
 set(texture_api_geometry_sources "${CMAKE_SOURCE_DIR}/src/api/mesh_api.cpp" "${CMAKE_SOURCE_DIR}/src/api/render_api.cpp")
 set(texture_api_geometry_deps texture_io texture_atlas texture_render)
-set(texture_api_paint_deps texture_pipeline texture_paint_adam texture_models)
+set(texture_api_paint_deps texture_nn texture_paint_adam texture_models)
 texture_module_headers(api "" "" texture_api_headers)
 texture_layer_root(api api "${texture_api_headers}" texture_api_root)
 texture_record_layer(api api "${texture_api_geometry_sources};${CMAKE_SOURCE_DIR}/src/api/paint_api.cpp"

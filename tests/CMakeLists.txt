@@ -43,7 +43,9 @@ endforeach()
 # paint's tests also cover paint_adam (the reference's Adam solver and its fixture runners).
 target_link_libraries(texture_paint_tests PRIVATE texture_paint_adam)
 # transfer (the trainer) no longer depends on pipeline; its tests paint with it.
-target_link_libraries(texture_transfer_tests PRIVATE texture_pipeline)
+target_link_libraries(texture_transfer_tests PRIVATE texture_nn)
+# pipeline's tests paint with the diffusion generator too (nn, above pipeline).
+target_link_libraries(texture_pipeline_tests PRIVATE texture_nn)
 
 # Each layer includes only the layers its texture_module() DEPS allow (tests/layering.cmake).
 add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DLAYER_TABLE=${CMAKE_BINARY_DIR}/layers.cmake
@@ -92,7 +94,7 @@ set_tests_properties(install_package PROPERTIES LABELS api RESOURCE_LOCK build_f
 file(GLOB cli_test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*_test.cpp")
 if(cli_test_sources)
   add_executable(texture_cli_tests ${cli_test_sources})
-  target_link_libraries(texture_cli_tests PRIVATE texture_transfer texture_pipeline texture_test_support GTest::gtest_main)
+  target_link_libraries(texture_cli_tests PRIVATE texture_transfer texture_nn texture_test_support GTest::gtest_main)
   target_sources(texture_cli_tests PRIVATE "${CMAKE_SOURCE_DIR}/src/cli/error_print.cpp")  # one_line_error
   target_include_directories(texture_cli_tests PRIVATE "${cli_light_root}")
   add_dependencies(texture_cli_tests texture texture-nn)

@@ -12,7 +12,7 @@
 #include "models/model_folder.h"
 #include "models/model_identity.h"
 #include "paint_adam/projection_adam.h"
-#include "pipeline/diffusion_generator.h"
+#include "nn/diffusion_generator.h"
 #include "pipeline/paint_run.h"
 #include "pipeline/run_manifest.h"
 

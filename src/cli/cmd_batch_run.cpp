@@ -1,6 +1,6 @@
 // `texture batch run`'s painting: each item is the run `texture paint` would
 // make of it alone (the same plan_run, prepare_mesh, run_paint_job), with the models loaded
-// once per process (pipeline/batch_models.h). An item folder that holds run.json resumes as
+// once per process (nn/batch_models.h). An item folder that holds run.json resumes as
 // `texture paint --resume ITEM` would.
 #include <algorithm>
 #include <cstdio>
@@ -16,7 +16,7 @@
 #include "core/error.h"
 #include "core/file_util.h"
 #include "models/model_folder.h"
-#include "pipeline/batch_models.h"
+#include "nn/batch_models.h"
 #include "pipeline/paint_run.h"
 #include "pipeline/run_manifest.h"
 

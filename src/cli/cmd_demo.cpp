@@ -13,7 +13,7 @@
 #include "core/method_config.h"
 #include "models/model_folder.h"
 #include "diffusion/tiny_model.h"
-#include "pipeline/diffusion_generator.h"
+#include "nn/diffusion_generator.h"
 #include "pipeline/paint_run.h"
 
 namespace fs = std::filesystem;
@@ -75,7 +75,7 @@ void run_demo(const DemoArgs& args) {
 
   MethodConfig config;
   config.guide.prompt = args.prompt;
-  DiffusionModelPaths models{kDepthRepo, kInpaintRepo, ""};
+  DiffusionModelPaths models{kDepthRepo, kInpaintRepo, "", ""};
   if (args.tiny || !real_weights_present()) {
     // No real weights on this machine (they are never downloaded at run time): paint with tiny
     // random-weight models in the exact diffusers layout. The pipeline runs end to end, but
@@ -93,7 +93,7 @@ void run_demo(const DemoArgs& args) {
       o.seed = kind == diffusion::ModelKind::Depth ? 0 : 1;
       diffusion::make_random_model((tiny / name).string(), o);
     }
-    models = {(tiny / "depth").string(), (tiny / "inpaint").string(), ""};
+    models = {(tiny / "depth").string(), (tiny / "inpaint").string(), "", ""};
     // Sizes that keep the demo to a minute or two on a laptop CPU.
     config.camera.render_size = 384;
     config.crop.image_size = 256;

@@ -14,7 +14,7 @@
 #include "core/interrupt.h"
 #include "image/image_io.h"
 #include "paint/edit_tally.h"
-#include "pipeline/diffusion_generator.h"
+#include "nn/diffusion_generator.h"
 #include "pipeline/paint_run.h"
 #include "pipeline/run_dir.h"
 #include "render/texture_sampling.h"

@@ -10,7 +10,7 @@
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "diffusion/runtime.h"
-#include "pipeline/diffusion_generator.h"
+#include "nn/diffusion_generator.h"
 #include "pipeline/paint_run.h"
 
 namespace fs = std::filesystem;

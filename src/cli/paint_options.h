@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "core/method_config.h"
-#include "pipeline/diffusion_generator.h"
+#include "nn/diffusion_generator.h"
 #include "pipeline/paint_run.h"
 #include "pipeline/painter.h"
 

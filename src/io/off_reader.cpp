@@ -5,6 +5,7 @@
 #include "core/error.h"
 #include "io/exact_weld.h"
 #include "io/mesh_validate.h"
+#include "io/off_header.h"
 #include "io/text_tokens.h"
 
 namespace texture {
@@ -12,42 +13,16 @@ namespace texture {
 using namespace text_tokens;
 
 std::optional<Mesh> read_off(const std::string& path, std::string_view text) {
-  Lines lines(text);
-  size_t line_number = 0;
+  OffLines lines(text);
   std::vector<std::string_view> tokens;
-  // Content lines: comments ('#' to the end of the line) and blank lines removed.
+  const OffCounts counts = read_off_header(path, lines, tokens, text.size());
+  const long long nv = counts.vertices, nf = counts.faces;
+  size_t line_number = lines.number();
   auto next_tokens = [&] {
-    std::string_view line;
-    while (lines.next(line)) {
-      line_number = lines.number();
-      const size_t hash = line.find('#');
-      split_into(hash == std::string_view::npos ? line : line.substr(0, hash), tokens);
-      if (!tokens.empty()) return true;
-    }
-    return false;
+    const bool more = lines.next(tokens);
+    line_number = lines.number();
+    return more;
   };
-
-  if (!next_tokens()) fail_file(path, "empty file (no OFF header)");
-  const std::string_view magic = tokens[0];
-  if (magic.size() < 3 || magic.substr(magic.size() - 3) != "OFF")
-    fail_file(path, "not an OFF file (the first word is not OFF)");
-  const std::string_view prefix = magic.substr(0, magic.size() - 3);
-  if (prefix.find_first_not_of("STCN") != std::string_view::npos)
-    fail_file(path, "unsupported OFF variant '" + std::string(magic) + "'");
-  tokens.erase(tokens.begin());
-  if (tokens.empty() && !next_tokens()) fail_file(path, "truncated: no element counts after OFF");
-  long long nv = 0, nf = 0;
-  if (tokens.size() < 2 || !parse_index(tokens[0], nv) || !parse_index(tokens[1], nf))
-    fail_file(path, at_line(line_number) + "expected the vertex and face counts");
-  if (nv < 0 || nf < 0) fail_file(path, "negative element count in the header");
-  // Every vertex line holds at least "x y z\n" (6 bytes) and every face "3 a b c\n" (8).
-  const double needed = 6.0 * nv + 8.0 * nf - 1.0;
-  if (static_cast<std::uint64_t>(nv) > kMaxMeshElements || static_cast<std::uint64_t>(nf) > kMaxMeshElements ||
-      needed > static_cast<double>(lines.remaining()))
-    fail_file(path, "header claims " + std::to_string(nv) + " vertices and " + std::to_string(nf) +
-                        " faces, more than the file's " + std::to_string(text.size()) + " bytes can hold");
-  if (nv == 0) fail_file(path, "no vertices");
-  if (nf == 0) fail_file(path, "has vertices but no faces");
 
   Mesh mesh;
   std::vector<int> welded(static_cast<size_t>(nv));

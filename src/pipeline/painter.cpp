@@ -9,7 +9,6 @@
 #include "paint/crop.h"
 #include "paint/edit_tally.h"
 #include "paint/texel_taps.h"
-#include "paint_adam/projection_adam.h"
 #include "render/camera.h"
 #include "render/rasterizer.h"
 #include "paint/surface_fill.h"
@@ -81,7 +80,6 @@ Painter::Painter(const Mesh& mesh, const MethodConfig& config, PaintMode mode, V
   if (options_.trimap_mode != TrimapMode::generation) trimap_.sentinel_l1 = 0.f;
   if (!mesh_.has_uvs()) fail("painting needs a mesh with UVs (unwrap it first)");
   if (config_.camera.views.empty()) fail("the view list is empty");
-  install_adam_projection();  // projection.solver "adam" (the pipeline links libtorch anyway)
 }
 
 Image Painter::background_for(int size) const {

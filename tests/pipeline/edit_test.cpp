@@ -10,7 +10,7 @@
 #include "support/test_images.h"
 #include "diffusion/runtime.h"
 #include "image/ops.h"
-#include "pipeline/diffusion_generator.h"
+#include "nn/diffusion_generator.h"
 #include "pipeline/painter.h"
 #include "pipeline/pipeline_fixtures.h"
 #include "render/camera.h"

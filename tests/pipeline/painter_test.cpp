@@ -8,7 +8,7 @@
 
 #include "core/error.h"
 #include "image/ops.h"
-#include "pipeline/diffusion_generator.h"
+#include "nn/diffusion_generator.h"
 #include "pipeline/paint_run.h"
 #include "pipeline/painter.h"
 #include "pipeline/pipeline_fixtures.h"

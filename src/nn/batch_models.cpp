@@ -1,4 +1,4 @@
-#include "pipeline/batch_models.h"
+#include "nn/batch_models.h"
 
 namespace texture {
 

@@ -1,4 +1,4 @@
-#include "pipeline/diffusion_generator.h"
+#include "nn/diffusion_generator.h"
 
 #include <torch/torch.h>
 
@@ -16,16 +16,17 @@
 #include "diffusion/concept.h"
 #include "diffusion/deep_cache.h"
 #include "diffusion/image_tensor.h"
-#include "models/model_folder.h"
 #include "diffusion/runtime.h"
 #include "diffusion/schedulers.h"
 #include "diffusion/texture_sampler.h"
 #include "diffusion/tiny_autoencoder.h"
-#include "models/tokenizer.h"
 #include "diffusion/unet.h"
 #include "diffusion/vae.h"
 #include "diffusion/weights.h"
+#include "models/model_folder.h"
+#include "models/tokenizer.h"
 #include "paint/depth_prep.h"
+#include "paint_adam/projection_adam.h"
 
 namespace fs = std::filesystem;
 
@@ -109,6 +110,7 @@ DiffusionViewGenerator::DiffusionViewGenerator(const MethodConfig& config, const
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.config = config;
+  install_adam_projection();  // projection.solver "adam" (the reference's solver, libtorch)
   init_torch_runtime();
   m.device = choose_device("auto");
   m.dtype = parse_dtype(config.guide.dtype, m.device);

@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "pipeline/diffusion_generator.h"
+#include "nn/diffusion_generator.h"
 
 namespace texture {
 

@@ -283,7 +283,7 @@ class TEXTURE_CPP_OT_paint(JobOperator, bpy.types.Operator):
         if negative:
             argv += ["--negative-prompt", negative]
         if s.fast:
-            argv += ["--scheduler", "dpmsolver++", "--steps", "20"]
+            argv += ["--fast"]
         if s.use_concept:
             if not os.path.isdir(bpy.path.abspath(s.concept_dir)):
                 raise SettingError("concept folder '%s' does not exist: fix 'Concept' in the panel" % s.concept_dir)

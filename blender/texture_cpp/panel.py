@@ -18,7 +18,8 @@ class TextureCppSettings(bpy.types.PropertyGroup):
         items=[("fixed", "Fixed", "The method's 10-view schedule"),
                ("auto", "Auto", "The schedule, then extra views until the surface is covered")])
     fast: bpy.props.BoolProperty(name="Fast", default=False,
-                                 description="DPM-Solver++ with 20 steps instead of PNDM's 50 (about 2.4x faster)")
+                                 description="texture paint --fast: a full UNet pass every 3 steps (DeepCache), "
+                                             "DPM-Solver++ with 15 steps, the tiny VAE when it is cached")
     atlas_size: bpy.props.EnumProperty(name="Atlas", items=ATLAS_SIZES, default="1024")
     config_file: bpy.props.StringProperty(name="Config", subtype="FILE_PATH",
                                           description="Optional texture.cpp --config file (MethodConfig keys)")

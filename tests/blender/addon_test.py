@@ -7,6 +7,7 @@ random-weight models; checks the material's pixels, the UV map, a Cycles render 
 Run by ctest through run_blender_test.sh (label `blender`)."""
 
 import math
+import json
 import os
 import shutil
 import struct
@@ -499,8 +500,14 @@ def main():
     while ball.data.uv_layers:
         ball.data.uv_layers.remove(ball.data.uv_layers[0])
     ball.modifiers.new("subdivide", "SUBSURF").levels = 1
+    bpy.context.scene.texture_cpp.fast = True  # ... painted with `texture paint --fast`
     result = bpy.ops.texture_cpp.paint(prompt="a ball", seed=1)
     check(result == {"FINISHED"}, "paint without UVs returned %s" % result)
+    with open(os.path.join(ball["texture_cpp_run"], "run.json")) as f:
+        recorded = json.load(f)
+    check("--fast" in recorded["command_line"], "Fast did not run --fast: %s" % recorded["command_line"])
+    check(recorded["config"]["diffusion"]["cache_interval"] == 3 and
+          recorded["config"]["guide"]["num_inference_steps"] == 15, "Fast is not the --fast preset")
     check([l.name for l in ball.data.uv_layers] == ["texture.cpp"], "UV maps %s" % list(ball.data.uv_layers.keys()))
     uv_node = [n for n in ops.material.texture_node(ball).id_data.nodes if n.bl_idname == "ShaderNodeUVMap"]
     check(uv_node[0].uv_map == "texture.cpp", "the texture is not on the new UV map")

@@ -8,11 +8,12 @@
 #include "api/convert.h"
 #include "core/content_hash.h"
 #include "core/error.h"
+#include "core/file_util.h"
 #include "core/method_config.h"
-#include "models/model_folder.h"
 #include "models/model_identity.h"
 #include "paint_adam/projection_adam.h"
 #include "nn/diffusion_generator.h"
+#include "nn/run_models.h"
 #include "pipeline/paint_run.h"
 #include "pipeline/run_manifest.h"
 
@@ -20,14 +21,6 @@ namespace texture::api {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string absolute_path(const std::string& path) {
-  std::error_code ec;
-  const fs::path p = fs::weakly_canonical(fs::absolute(path), ec);
-  return ec ? fs::absolute(path).lexically_normal().string() : p.string();
-}
-
-RecordedModel record_of(const models::ModelIdentity& m) { return {m.spec, m.folder, m.weights_hash}; }
 
 // Where a recorded model is now (its folder, or its repo id in this machine's cache).
 std::string located(const RecordedModel& recorded, const char* what) {
@@ -102,9 +95,10 @@ PaintResult paint(const std::string& mesh_path, const std::string& run_dir, cons
   m.command_line = {"libtexture", "paint", absolute_path(mesh_path), "-o", absolute_path(run_dir)};
   m.mesh = absolute_path(mesh_path);
   m.mesh_hash = file_content_hash(mesh_path);
-  m.depth_model = record_of(models::identify_model(settings.depth_model));
-  if (!settings.inpaint_model.empty()) m.inpaint_model = record_of(models::identify_model(settings.inpaint_model));
-  if (config.diffusion.vae == "tiny") m.tiny_vae = record_of(models::identify_model(models::kTinyAutoencoderRepo));
+  DiffusionModelPaths paths;
+  paths.depth_model = settings.depth_model;
+  paths.inpaint_model = settings.inpaint_model;
+  record_models(m, paths, config);
   m.config = config;
   return run(m, absolute_path(run_dir), false, settings);
 }

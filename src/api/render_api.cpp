@@ -2,8 +2,6 @@
 // `texture views` do them.
 #include <texture/texture.h>
 
-#include <algorithm>
-
 #include "api/convert.h"
 #include "core/error.h"
 #include "core/method_config.h"
@@ -60,15 +58,9 @@ Image render(const Mesh& mesh, const View& view, const RenderSettings& settings)
   const RasterFrame frame = rasterize(m, orbit_camera(to_internal(view), config.camera, settings.size));
   if (settings.output == RenderOutput::color)
     return to_public(render_color(frame, colour_texture(mesh, settings, config), settings.background));
-  texture::Image out(frame.width, frame.height, 1);
-  for (std::size_t i = 0; i < frame.pixels(); ++i) {
-    switch (settings.output) {
-      case RenderOutput::depth: out.data[i] = frame.depth[i]; break;
-      case RenderOutput::normal: out.data[i] = frame.mask[i] ? std::clamp(frame.normal_z[i], 0.f, 1.f) : 0.f; break;
-      default: out.data[i] = frame.mask[i] ? 1.f : 0.f; break;
-    }
-  }
-  return to_public(std::move(out));
+  return to_public(frame_channel_image(frame, settings.output == RenderOutput::depth    ? FrameChannel::depth
+                                              : settings.output == RenderOutput::normal ? FrameChannel::normal
+                                                                                        : FrameChannel::mask));
 }
 
 Coverage coverage(const Mesh& mesh, const std::vector<View>& views, bool auto_views) {
@@ -81,7 +73,7 @@ Coverage coverage(const Mesh& mesh, const std::vector<View>& views, bool auto_vi
   ViewPlanner planner(m, config);
   Coverage out;
   auto record = [&](const ViewSpec& view) {
-    planner.record(view, rasterize(m, orbit_camera(view, config.camera, config.camera.render_size)));
+    planner.record(view);  // rasterised at camera.render_size, as a painting's views
     out.views.push_back(to_public(view));
   };
   for (const ViewSpec& view : config.camera.views) record(view);

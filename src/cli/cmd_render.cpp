@@ -89,12 +89,9 @@ void run_render(const RenderArgs& args) {
   if (args.what == "color") {
     out = render_color(frame, colour_texture(args, mesh, config), background.data());
   } else {
-    out = Image(frame.width, frame.height, 1);
-    for (std::size_t i = 0; i < frame.pixels(); ++i) {
-      if (args.what == "depth") out.data[i] = frame.depth[i];  // the reference's [0.5, 1], 0 background
-      if (args.what == "normal") out.data[i] = frame.mask[i] ? std::min(1.f, std::max(0.f, frame.normal_z[i])) : 0.f;
-      if (args.what == "mask") out.data[i] = frame.mask[i] ? 1.f : 0.f;
-    }
+    out = frame_channel_image(frame, args.what == "depth"    ? FrameChannel::depth
+                                     : args.what == "normal" ? FrameChannel::normal
+                                                             : FrameChannel::mask);
   }
   save_png(args.output, out);
   std::printf("wrote %s (%dx%d, %zu object pixels, %s view)\n", args.output.c_str(), out.width, out.height,

@@ -8,8 +8,10 @@
 
 #include "core/content_hash.h"
 #include "core/error.h"
+#include "core/file_util.h"
 #include "models/model_folder.h"
 #include "models/model_identity.h"
+#include "nn/run_models.h"
 #include "pipeline/run_dir.h"
 
 namespace fs = std::filesystem;
@@ -26,13 +28,7 @@ std::string option_name(const CLI::Option& opt) {
   return opt.get_snames().empty() ? opt.get_name() : opt.get_snames().front();
 }
 
-std::string absolute(const std::string& path) {
-  std::error_code ec;
-  const fs::path p = fs::weakly_canonical(fs::absolute(path), ec);
-  return ec ? fs::absolute(path).lexically_normal().string() : p.string();
-}
 
-RecordedModel record_of(const ModelIdentity& m) { return {m.spec, m.folder, m.weights_hash}; }
 ModelIdentity identity_of(const RecordedModel& m) { return {m.spec, m.folder, m.weights_hash}; }
 
 // "white", "#RRGGBB" and "R,G,B" stay as typed; anything else is an image,
@@ -40,7 +36,7 @@ ModelIdentity identity_of(const RecordedModel& m) { return {m.spec, m.folder, m.
 std::string background_record(const std::string& background) {
   std::array<float, 3> rgb;
   if (background.empty() || parse_color(background, rgb)) return background;
-  return absolute(background);
+  return absolute_path(background);
 }
 
 const char* const kConfigFlags[] = {"config",    "prompt", "negative-prompt", "mode",     "dtype",        "solver",
@@ -96,7 +92,7 @@ struct Resumer {
     if (given_flag) {
       if (file_content_hash(given_path) != recorded_hash)
         conflict(what + " " + given_path + " is not the run's (" + recorded + ")");
-      return absolute(given_path);
+      return absolute_path(given_path);
     }
     std::error_code ec;
     if (!fs::is_regular_file(recorded, ec))
@@ -158,7 +154,7 @@ RunPlan plan_resume(PaintCliOptions& o, const GivenFlags& given, const std::stri
   o.depth_model = r.model(o.depth_model, "depth-model", m.depth_model);
   o.inpaint_model = r.model(o.inpaint_model, "inpaint-model", m.inpaint_model);
   o.tiny_vae = r.model(o.tiny_vae, "tiny-vae", m.tiny_vae);
-  if (r.has("concept") && absolute(o.concept_dir) != m.concept_dir)
+  if (r.has("concept") && absolute_path(o.concept_dir) != m.concept_dir)
     r.conflict("--concept " + o.concept_dir + " is not the run's concept '" + m.concept_dir + "'");
   o.concept_dir = m.concept_dir;
   o.up = r.option("up", o.up, m.options.up);
@@ -193,7 +189,7 @@ RunPlan plan_resume(PaintCliOptions& o, const GivenFlags& given, const std::stri
 std::optional<std::pair<std::string, RunManifest>> source_run_of(const std::string& mesh, const std::string& texture) {
   for (const std::string& file : {mesh, texture}) {
     if (file.empty()) continue;
-    const fs::path dir = fs::path(absolute(file)).parent_path();
+    const fs::path dir = fs::path(absolute_path(file)).parent_path();
     if (auto m = load_run_manifest(dir)) return std::make_pair(dir.string(), std::move(*m));
   }
   return std::nullopt;
@@ -290,21 +286,17 @@ RunPlan plan_run(PaintCliOptions& o, const GivenFlags& given, const std::vector<
   RunManifest& m = plan.manifest;
   m.command = command;
   m.command_line = command_line;
-  m.mesh = absolute(o.mesh);
+  m.mesh = absolute_path(o.mesh);
   m.mesh_hash = file_content_hash(o.mesh);
-  m.depth_model = record_of(models::identify_model(o.depth_model));
-  if (!o.inpaint_model.empty()) m.inpaint_model = record_of(models::identify_model(o.inpaint_model));
-  if (plan.run.config.diffusion.vae == "tiny")
-    m.tiny_vae = record_of(
-        models::identify_model(o.tiny_vae.empty() ? std::string(models::kTinyAutoencoderRepo) : o.tiny_vae));
-  m.concept_dir = o.concept_dir.empty() ? "" : absolute(o.concept_dir);
+  record_models(m, diffusion_model_paths(o), plan.run.config);
+  m.concept_dir = o.concept_dir.empty() ? "" : absolute_path(o.concept_dir);
   m.options = {
       o.up, o.unwrap, background_record(o.background), o.turntable_frames, !o.no_view_images, o.allow_external_files};
   if (edit) {
-    m.edit.texture = absolute(edit->texture);
+    m.edit.texture = absolute_path(edit->texture);
     m.edit.texture_hash = file_content_hash(edit->texture);
     if (!edit->scribble.empty()) {
-      m.edit.scribble = absolute(edit->scribble);
+      m.edit.scribble = absolute_path(edit->scribble);
       m.edit.scribble_hash = file_content_hash(edit->scribble);
     }
     m.edit.source_run = plan.source_run;

@@ -84,4 +84,10 @@ void write_text_atomically(const fs::path& path, const std::string& text) {
   write_file_atomically(path, text.data(), text.size());
 }
 
+std::string absolute_path(const std::string& path) {
+  std::error_code ec;
+  const std::filesystem::path p = std::filesystem::weakly_canonical(std::filesystem::absolute(path), ec);
+  return ec ? std::filesystem::absolute(path).lexically_normal().string() : p.string();
+}
+
 }  // namespace texture

@@ -20,6 +20,10 @@ std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path,
                                           std::uint64_t max_bytes = (1ull << 34));
 std::string read_file_text(const std::filesystem::path& path);
 
+// `path` absolute, with links and "." / ".." resolved as far as it exists (run.json records
+// paths so).
+std::string absolute_path(const std::string& path);
+
 // Writes `path` by calling `write(tmp)` on a temporary sibling and renaming it over `path`
 // only when `write` returns normally. On an exception the temporary is removed and the old
 // file (if any) stays untouched. The temporary is flushed to disk before the rename and the

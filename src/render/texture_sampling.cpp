@@ -109,4 +109,16 @@ void require_square_power_of_two(const Image& texture, const std::string& what) 
   if ((w & (w - 1)) != 0) fail(what + ": the texture side must be a power of two, it is " + std::to_string(w));
 }
 
+Image frame_channel_image(const RasterFrame& frame, FrameChannel channel) {
+  Image out(frame.width, frame.height, 1);
+  for (std::size_t i = 0; i < frame.pixels(); ++i) {
+    switch (channel) {
+      case FrameChannel::depth: out.data[i] = frame.depth[i]; break;
+      case FrameChannel::normal: out.data[i] = frame.mask[i] ? std::clamp(frame.normal_z[i], 0.f, 1.f) : 0.f; break;
+      case FrameChannel::mask: out.data[i] = frame.mask[i] ? 1.f : 0.f; break;
+    }
+  }
+  return out;
+}
+
 }  // namespace texture

@@ -24,6 +24,12 @@ Image render_color(const RasterFrame& frame, const Image& texture, const float b
 // background, not clamped.
 Image render_texture_values(const RasterFrame& frame, const Image& texture);
 
+// A geometric channel of the frame as a one-channel image (`texture render --what`): depth the
+// reference's normalised depth (0 background, object in [0.5, 1], 1 nearest), normal the
+// camera-space normal's z clamped to [0, 1] (0 background), mask 1 on the object.
+enum class FrameChannel { depth, normal, mask };
+Image frame_channel_image(const RasterFrame& frame, FrameChannel channel);
+
 // Throws Error("WHAT: ...") unless the texture is square with a power-of-two side (what the
 // atlas, its mip-maps and the reference's texture_resolution expect).
 void require_square_power_of_two(const Image& texture, const std::string& what);

@@ -125,9 +125,24 @@ class PlyValues {
   }
   size_t remaining() const { return bytes_.size() - pos_; }
 
+  // ASCII: assimp reads one element a line, so a row's values must be on one line, all of them:
+  // a row that runs short or long makes it read the next row's values as a face's (a face of
+  // 0 corners, which its triangulation aborts on; found by fuzz/mesh_loader_fuzz).
+  void begin_row() { row_start_ = true; }
+  void end_row(const std::string& element, std::uint64_t index) {
+    if (format_ != PlyFormat::Ascii) return;
+    while (pos_ < bytes_.size() && bytes_[pos_] != '\n' && is_space(static_cast<char>(bytes_[pos_]))) ++pos_;
+    if (pos_ < bytes_.size() && bytes_[pos_] != '\n')
+      fail_file(path_, element + " " + std::to_string(index) + ": more values on its line than its properties");
+  }
+
  private:
   double read_ascii(PlyType type) {
-    while (pos_ < bytes_.size() && is_space(static_cast<char>(bytes_[pos_]))) ++pos_;
+    while (pos_ < bytes_.size() && is_space(static_cast<char>(bytes_[pos_]))) {
+      if (bytes_[pos_] == '\n' && !row_start_) fail_file(path_, "a PLY row ends before its properties do");
+      ++pos_;
+    }
+    row_start_ = false;
     const size_t start = pos_;
     while (pos_ < bytes_.size() && !is_space(static_cast<char>(bytes_[pos_]))) ++pos_;
     if (pos_ == start) fail_file(path_, "truncated: the PLY body ends early");
@@ -143,6 +158,7 @@ class PlyValues {
   const Bytes& bytes_;
   size_t pos_;
   PlyFormat format_;
+  bool row_start_ = true;
 };
 
 }  // namespace
@@ -248,6 +264,7 @@ void prevalidate_ply(const std::string& path, const Bytes& bytes, MeshNotes* not
     const bool has_faces = e.name == "face" || e.name == "tristrips";
     const long long min_index = e.name == "tristrips" ? -1 : 0;  // -1 restarts a strip
     for (std::uint64_t i = 0; i < e.count; ++i) {
+      values.begin_row();
       for (const auto& p : e.properties) {
         if (!p.is_list) {
           const double v = values.read(p.type);
@@ -271,6 +288,7 @@ void prevalidate_ply(const std::string& path, const Bytes& bytes, MeshNotes* not
                                 std::to_string(vertices) + " vertices)");
         }
       }
+      values.end_row(e.name, i);
     }
   }
 }

@@ -197,6 +197,14 @@ TEST(MeshIo, BadFilesAreErrorsNamingTheFile) {
       {"absurd.off", "OFF\n1000000000 1000000000 0\n0 0 0\n"},
       {"absurd.ply", test::ply_header("binary_little_endian", 200000000, 1)},
       {"index.ply", test::cube_ply_binary(false, 99)},
+      // fuzz/mesh_loader_fuzz: a row one value short, so assimp's line reader saw a 0-corner face
+      // and its triangulation aborted.
+      {"short_row.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                        "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n"
+                        "0 0 0\n1 0\n3 0 1 2\n3 0 2 3\n0 1 2\n3 0 2 3\n"},
+      {"long_row.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                       "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                       "0 0 0 7\n1 0 0\n0 1 0\n3 0 1 2\n"},
       {"absurd.stl", test::cube_stl_binary().substr(0, 80) + std::string("\xff\xff\xff\x0f", 4)},
       {"garbage.glb", "glTF\x02\0\0\0garbage garbage"},
   };

@@ -36,8 +36,7 @@ PaintResult run(const RunManifest& manifest, const std::string& run_dir, bool re
   load.up = manifest.options.up;
   load.load_textures = false;
   load.allow_external_files = manifest.options.allow_external_files;
-  const PreparedMesh mesh =
-      prepare_mesh(manifest.mesh, load, config, manifest.options.unwrap ? UvPolicy::unwrap : UvPolicy::keep_or_unwrap);
+  const PreparedMesh mesh = prepare_mesh(manifest.mesh, load, config, paint_uv_policy(config, manifest.options.unwrap));
   DiffusionModelPaths paths;
   paths.depth_model = resume ? located(manifest.depth_model, "depth model") : manifest.depth_model.folder;
   paths.inpaint_model = manifest.inpaint_model.spec.empty() ? ""

@@ -81,8 +81,8 @@ ItemRun item_run(const BatchRunOptions& batch_options, const batch::BatchItem& i
     const bool has_value = i + 1 < typed.size() && typed[i + 1].rfind("--", 0) != 0;
     const bool replaced = (name == "config" && !item.config.is_null()) || (name == "seed" && item.seed) ||
                           (name == "views" && item.views) || (name == "concept" && item.concept_dir) ||
-                          (name == "negative-prompt" && item.negative_prompt) || (name == "fast" && item.fast) || name == "retries" ||
-                          name == "stale-after" || name == "heartbeat";
+                          (name == "negative-prompt" && item.negative_prompt) || (name == "fast" && item.fast) ||
+                          name == "retries" || name == "stale-after" || name == "heartbeat";
     if (!replaced) {
       line.push_back(typed[i]);
       if (has_value) line.push_back(typed[i + 1]);
@@ -102,8 +102,8 @@ ItemRun item_run(const BatchRunOptions& batch_options, const batch::BatchItem& i
 std::string batch_model_problem(const BatchRunOptions& o, const batch::BatchManifest& manifest,
                                 const MethodConfig& config) {
   const bool some_item_uses_depth_model =
-      o.paint.concept_dir.empty() &&
-      std::any_of(manifest.items.begin(), manifest.items.end(), [](const batch::BatchItem& i) { return !i.concept_dir; });
+      o.paint.concept_dir.empty() && std::any_of(manifest.items.begin(), manifest.items.end(),
+                                                 [](const batch::BatchItem& i) { return !i.concept_dir; });
   try {
     if (some_item_uses_depth_model) models::ModelFolder::open(o.paint.depth_model, "", 5);
     if (needs_inpainting_model(config)) models::ModelFolder::open(o.paint.inpaint_model, "", 9);
@@ -129,7 +129,7 @@ int run_batch(const BatchRunOptions& batch_options) {
     PaintCliOptions& o = r.options;
     RunPlan plan = plan_run(o, r.given, r.command_line, "paint");
     const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false, o.allow_external_files},
-                                           plan.run.config, o.unwrap ? UvPolicy::unwrap : UvPolicy::keep_or_unwrap);
+                                           plan.run.config, paint_uv_policy(plan.run.config, o.unwrap));
     DiffusionViewGenerator& generator = models.generator_for(plan.run.config, diffusion_model_paths(o));
     record_run(plan);
     const PaintOutcome outcome = run_paint_job(mesh, plan.run.config, paint_job(o, plan.run), generator);

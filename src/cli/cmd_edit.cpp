@@ -14,6 +14,7 @@
 #include "core/interrupt.h"
 #include "image/image_io.h"
 #include "paint/edit_tally.h"
+#include "paint/vertex_colors.h"
 #include "nn/diffusion_generator.h"
 #include "pipeline/paint_run.h"
 #include "pipeline/run_dir.h"
@@ -60,6 +61,35 @@ size_t changed_texels(const Image& a, const Image& b, float threshold) {
   return n;
 }
 
+// `--colors vertex`: text refinement of the mesh's own vertex colours (a PLY or glTF with them,
+// e.g. RUN/mesh.ply of `texture paint --colors vertex`); the result is RUN/mesh.ply.
+void run_vertex_edit(const EditOptions& e, RunPlan& plan) {
+  const PaintCliOptions& o = e.paint;
+  if (!e.texture.empty() || !e.scribble.empty())
+    fail(
+        "edit: --colors vertex refines the mesh's own vertex colours: give no --texture or --scribble "
+        "(scribble editing needs an atlas)");
+  RunFolder& run = plan.run;
+  const PreparedMesh mesh =
+      prepare_mesh(o.mesh, MeshLoadOptions{o.up, false, o.allow_external_files}, run.config, UvPolicy::none);
+  if (!mesh.mesh.has_colors())
+    fail_file(o.mesh,
+              "has no vertex colours to refine (a PLY with red / green / blue or a glTF with COLOR_0; "
+              "`texture paint --colors vertex` writes one)");
+  Image colors = vertex_color_image(mesh.mesh.positions.size(), 3, run.config.trimap.default_color);
+  for (std::size_t i = 0; i < mesh.mesh.positions.size(); ++i)
+    for (int c = 0; c < 3; ++c) colors.data[i * 3 + c] = mesh.mesh.colors[i][c];
+  DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
+  if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());
+  record_run(plan);  // RUN/run.json, before the first view
+  PaintJob job = paint_job(o, run);
+  job.painter.trimap_mode = TrimapMode::initial_texture;
+  job.initial_texture = &colors;
+  const PaintOutcome outcome = run_paint_job(mesh, run.config, job, generator);
+  if (!o.quiet) std::fprintf(stderr, "edit: %d view(s) in %.1f s\n", outcome.views_painted, outcome.seconds);
+  if (outcome.complete) std::printf("%s\n", (fs::path(run.dir) / "mesh.ply").string().c_str());
+}
+
 void run(EditOptions e, const GivenFlags& given, const std::vector<std::string>& command_line) {
   install_interrupt_handler();
   PaintCliOptions& o = e.paint;
@@ -69,6 +99,8 @@ void run(EditOptions e, const GivenFlags& given, const std::vector<std::string>&
   RunPlan plan = plan_run(o, given, command_line, "edit", &inputs);
   e.texture = inputs.texture;
   e.scribble = inputs.scribble;
+  RunFolder& run = plan.run;
+  if (parse_color_target(run.config.projection.target) == ColorTarget::vertex) return run_vertex_edit(e, plan);
   if (e.texture.empty()) fail("edit: --texture is required");
   const Image atlas = load_image_rgb(e.texture);
   require_square_power_of_two(atlas, e.texture);
@@ -80,13 +112,13 @@ void run(EditOptions e, const GivenFlags& given, const std::vector<std::string>&
                                 " but the texture " + e.texture + " is " + std::to_string(atlas.width) + "x" +
                                 std::to_string(atlas.height));
   }
-  RunFolder& run = plan.run;
   run.config.atlas.texture_size = atlas.width;  // the atlas defines the texture size
   if (!scribble.empty() && changed_texels(scribble, atlas, run.config.trimap.edit_change_l1) == 0) {
     std::printf("edit: %s does not differ from %s: nothing to edit\n", e.scribble.c_str(), e.texture.c_str());
     throw CLI::RuntimeError(kExitNothingEdited);
   }
-  const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false, o.allow_external_files}, run.config, UvPolicy::require);
+  const PreparedMesh mesh =
+      prepare_mesh(o.mesh, MeshLoadOptions{o.up, false, o.allow_external_files}, run.config, UvPolicy::require);
   DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
   if (!o.quiet) {
     if (!plan.source_run.empty())

@@ -33,9 +33,9 @@ void print_outcome(const PaintOutcome& outcome, const DiffusionViewGenerator& ge
   if (part("unet_cached") > 0)
     std::fprintf(stderr, "paint: UNet loop = full passes %.1f s + DeepCache-cached passes %.1f s + the rest %.1f s\n",
                  part("unet_full"), part("unet_cached"), part("unet_loop") - part("unet_full") - part("unet_cached"));
-  if (const auto gpu = diffusion::cuda_peak_allocated_gb()) std::fprintf(stderr, "paint: peak GPU memory %.2f GB\n", *gpu);
-  if (outcome.complete)
-    std::printf("%s\n", (run_dir / "mesh.glb").string().c_str());
+  if (const auto gpu = diffusion::cuda_peak_allocated_gb())
+    std::fprintf(stderr, "paint: peak GPU memory %.2f GB\n", *gpu);
+  if (outcome.complete) std::printf("%s\n", (run_dir / "mesh.glb").string().c_str());
 }
 
 void run(PaintCliOptions o, const GivenFlags& given, const std::vector<std::string>& command_line) {
@@ -43,7 +43,7 @@ void run(PaintCliOptions o, const GivenFlags& given, const std::vector<std::stri
   RunPlan plan = plan_run(o, given, command_line, "paint");  // fills o from RUN/run.json on --resume
   const RunFolder& run = plan.run;
   const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false, o.allow_external_files}, run.config,
-                                         o.unwrap ? UvPolicy::unwrap : UvPolicy::keep_or_unwrap);
+                                         paint_uv_policy(run.config, o.unwrap));
   DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
   if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());
   record_run(plan);  // RUN/run.json, before the first view

@@ -4,7 +4,10 @@
 // project_back (paint/multiview_projection.h). A mesh without UVs is unwrapped first.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,9 +21,11 @@
 #include "core/method_config.h"
 #include "core/stopwatch.h"
 #include "image/image_io.h"
+#include "io/glb_export.h"
 #include "io/mesh_io.h"
 #include "paint/multiview_projection.h"
 #include "paint/projection.h"
+#include "paint/vertex_colors.h"
 #include "render/camera.h"
 
 namespace texture::cli {
@@ -37,12 +42,22 @@ struct ProjectArgs {
   bool allow_external_files = false;
   std::string config;
   bool json = false;
+  std::string colors = "atlas";
 };
 
 void run_project(const ProjectArgs& args) {
   MethodConfig cfg = args.config.empty() ? MethodConfig() : load_method_config(args.config);
   if (!args.solver.empty()) cfg.projection.solver = args.solver;
   if (args.texture_size != 0) cfg.atlas.texture_size = args.texture_size;
+  cfg.projection.target = args.colors;
+  const bool vertex = parse_color_target(args.colors) == ColorTarget::vertex;
+  if (vertex && cfg.projection.solver != "direct")
+    fail("--colors vertex fits the vertex colours with the direct solver; --solver " + cfg.projection.solver +
+         " fits an atlas");
+  std::string out_ext = std::filesystem::path(args.output).extension().string();
+  std::transform(out_ext.begin(), out_ext.end(), out_ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (vertex && out_ext != ".ply" && out_ext != ".glb")
+    fail("-o " + args.output + ": --colors vertex writes the coloured mesh, .ply or .glb");
   // The reference's Adam solver is libtorch code: the torch-free front end hands this command
   // line to texture-nn (docs/ARCHITECTURE.md, "Two binaries").
   if (cfg.projection.solver == "adam" && !adam_projection_available()) run_in_network_binary();
@@ -70,16 +85,25 @@ void run_project(const ProjectArgs& args) {
   options.load_textures = false;
   Mesh mesh = load_mesh(args.mesh, options);
   bool unwrapped = false;
-  if (!mesh.has_uvs()) {
+  if (!vertex && !mesh.has_uvs()) {
     UnwrapOptions u;
     u.resolution = n;
     u.gutter = cfg.atlas.gutter;
     unwrap(mesh, u);
     unwrapped = true;
   }
-  normalize_mesh(mesh, cfg.geometry.normalize_scale, cfg.geometry.normalize_y_shift);
+  const NormalizeTransform transform =
+      normalize_mesh(mesh, cfg.geometry.normalize_scale, cfg.geometry.normalize_y_shift);
   const MultiviewProjection result = project_views(mesh, views, cfg);
-  save_png(args.output, result.atlas);
+  if (vertex) {
+    invert_transform(mesh, transform);  // the file's own frame
+    mesh.colors = vertex_colors_of(result.atlas, mesh.positions.size());
+    mesh.materials.clear();
+    mesh.face_material.clear();
+    save_mesh(args.output, mesh, nullptr);
+  } else {
+    save_png(args.output, result.atlas);
+  }
   const double seconds = seconds_since(t0);
 
   std::size_t painted = 0;
@@ -90,10 +114,17 @@ void run_project(const ProjectArgs& args) {
     nlohmann::json j;
     j["atlas"] = args.output;
     j["solver"] = cfg.projection.solver;
-    j["texture_size"] = n;
-    j["unwrapped"] = unwrapped;
-    j["painted_texels"] = painted;
-    j["filled_texels"] = filled;
+    j["colors"] = args.colors;
+    if (vertex) {
+      j["mesh"] = args.output;
+      j["painted_vertices"] = painted;
+      j["filled_vertices"] = filled;
+    } else {
+      j["texture_size"] = n;
+      j["unwrapped"] = unwrapped;
+      j["painted_texels"] = painted;
+      j["filled_texels"] = filled;
+    }
     j["seconds"] = seconds;
     for (const auto& s : result.views)
       j["views"].push_back({{"azimuth", s.view.azimuth_deg},
@@ -112,8 +143,12 @@ void run_project(const ProjectArgs& args) {
     std::printf("view %g,%g,%g: %zu object pixels, %zu in the loss, loss %.3e (rgb) + %.3e (z), %s %d it, %.3f s\n",
                 s.view.azimuth_deg, s.view.polar_deg, s.view.radius, s.object_pixels, s.weighted_pixels, s.loss_rgb,
                 s.loss_meta, cfg.projection.solver.c_str(), s.iterations, s.seconds);
-  std::printf("wrote %s (%dx%d, %zu painted texels, %zu filled from the surface around them%s, %.2f s)\n",
-              args.output.c_str(), n, n, painted, filled, unwrapped ? ", mesh unwrapped" : "", seconds);
+  if (vertex)
+    std::printf("wrote %s (%zu painted vertices, %zu filled from the surface around them, %.2f s)\n",
+                args.output.c_str(), painted, filled, seconds);
+  else
+    std::printf("wrote %s (%dx%d, %zu painted texels, %zu filled from the surface around them%s, %.2f s)\n",
+                args.output.c_str(), n, n, painted, filled, unwrapped ? ", mesh unwrapped" : "", seconds);
 }
 
 void setup_project(CLI::App& app) {
@@ -123,7 +158,12 @@ void setup_project(CLI::App& app) {
   cmd->add_option("--view", args->views, "Camera of the next image: AZIMUTH,POLAR,RADIUS (repeat per image)")
       ->take_all();
   cmd->add_option("--image", args->images, "Image seen from the matching --view (square PNG/JPEG)")->take_all();
-  cmd->add_option("-o,--output", args->output, "Output atlas PNG")->required();
+  cmd->add_option("-o,--output", args->output, "Output atlas PNG (--colors vertex: the coloured mesh, .ply or .glb)")
+      ->required();
+  cmd->add_option("--colors", args->colors,
+                  "atlas: project into a texture atlas; vertex: onto the mesh's vertices (no UVs needed)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"atlas", "vertex"}));
   cmd->add_option("--solver", args->solver, "direct (default: normal equations + CG) | adam (the reference)")
       ->check(CLI::IsMember({"direct", "adam"}));
   cmd->add_option("--texture-size", args->texture_size, "Atlas side in texels, a power of two (default 1024)");

@@ -38,7 +38,8 @@ void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_out
   cmd.add_option("--views", o.views,
                  "View list 'AZ,POLAR,R;AZ,POLAR,R;...' or a file with one view per line; auto: the schedule, then "
                  "extra views until the surface is covered (coverage.views)");
-  cmd.add_option("--max-extra-views", o.max_extra_views, "--views auto: at most this many extra views "
+  cmd.add_option("--max-extra-views", o.max_extra_views,
+                 "--views auto: at most this many extra views "
                  "(coverage.max_extra_views, default 6)");
   cmd.add_option("--texture-size", o.texture_size, "Atlas size in texels (atlas.texture_size)");
   cmd.add_option("--render-size", o.render_size, "Render size in pixels (camera.render_size)");
@@ -47,6 +48,9 @@ void add_paint_options(CLI::App& cmd, PaintCliOptions& o, bool with_mesh_and_out
   cmd.add_option("--mode", o.mode, "Ablation: naive | keep | inpaint | full (guide.mode)");
   cmd.add_option("--dtype", o.dtype, "auto | fp32 | bf16 | fp16 (guide.dtype)");
   cmd.add_option("--solver", o.solver, "Projection solver: direct | adam (projection.solver)");
+  cmd.add_option("--colors", o.colors,
+                 "atlas: a texture atlas (the paper's default); vertex: one colour per mesh vertex, no UVs needed, "
+                 "mesh.ply + mesh.glb with vertex colours (projection.target)");
   add_up_axis(cmd, o.up);
   add_allow_external_files(cmd, o.allow_external_files);
   cmd.add_flag("--unwrap", o.unwrap, "Compute a new UV atlas even if the mesh has UVs");
@@ -120,6 +124,7 @@ MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* 
   if (o.mode) c.guide.mode = *o.mode;
   if (o.dtype) c.guide.dtype = *o.dtype;
   if (o.solver) c.projection.solver = *o.solver;
+  if (o.colors) c.projection.target = *o.colors;
   if (o.scheduler) c.guide.scheduler = *o.scheduler;
   if (o.seed) c.guide.seed = *o.seed;
   if (o.steps) c.guide.num_inference_steps = *o.steps;
@@ -138,8 +143,13 @@ MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* 
   parse_paint_mode(c.guide.mode);  // validates
   if (c.projection.solver != "direct" && c.projection.solver != "adam")
     fail("--solver " + c.projection.solver + ": expected direct or adam");
-  if (c.guide.num_inference_steps < 1 || c.guide.num_inference_steps > 1000)
-    fail("--steps must be between 1 and 1000");
+  if (c.projection.target != "atlas" && c.projection.target != "vertex")
+    fail("--colors " + c.projection.target + ": expected atlas or vertex");
+  if (c.projection.target == "vertex" && c.projection.solver != "direct")
+    fail("--colors vertex fits the vertex colours with the direct solver; --solver " + c.projection.solver +
+         " fits an atlas");
+  if (c.projection.target == "vertex" && o.unwrap) fail("--unwrap makes an atlas; --colors vertex needs none");
+  if (c.guide.num_inference_steps < 1 || c.guide.num_inference_steps > 1000) fail("--steps must be between 1 and 1000");
   const int t = c.atlas.texture_size;
   if (t < 16 || t > 8192 || (t & (t - 1)) != 0) fail("--texture-size must be a power of two in [16, 8192]");
   if (c.camera.render_size < 32 || c.camera.render_size > 8192) fail("--render-size must be in [32, 8192]");

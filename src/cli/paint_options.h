@@ -39,7 +39,7 @@ struct PaintCliOptions {
   int stop_after = -1;
   int turntable_frames = 8;
   // Config overrides (set only when given).
-  std::optional<std::string> prompt, negative_prompt, mode, dtype, solver, scheduler;
+  std::optional<std::string> prompt, negative_prompt, mode, dtype, solver, scheduler, colors;
   std::optional<long long> seed;
   std::optional<int> steps, texture_size, render_size;
   std::optional<int> max_extra_views;  // coverage.max_extra_views (--views auto)

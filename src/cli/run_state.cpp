@@ -28,7 +28,6 @@ std::string option_name(const CLI::Option& opt) {
   return opt.get_snames().empty() ? opt.get_name() : opt.get_snames().front();
 }
 
-
 ModelIdentity identity_of(const RecordedModel& m) { return {m.spec, m.folder, m.weights_hash}; }
 
 // "white", "#RRGGBB" and "R,G,B" stay as typed; anything else is an image,
@@ -41,7 +40,7 @@ std::string background_record(const std::string& background) {
 
 const char* const kConfigFlags[] = {"config",    "prompt", "negative-prompt", "mode",     "dtype",        "solver",
                                     "scheduler", "seed",   "steps",           "guidance", "texture-size", "render-size",
-                                    "views",     "fast",   "tiny-vae"};
+                                    "views",     "fast",   "tiny-vae",        "colors"};
 
 // The first leaf where two JSON values differ, as "section.key".
 std::string first_difference(const json& a, const json& b, const std::string& prefix = "") {
@@ -166,7 +165,9 @@ RunPlan plan_resume(PaintCliOptions& o, const GivenFlags& given, const std::stri
   // run (its mesh is checked by hash above); giving the flag again to a run
   // that did not record it changes nothing, since that mesh loaded without it.
   o.allow_external_files = o.allow_external_files || m.options.allow_external_files;
-  if (edit) {
+  if (edit && m.edit.texture.empty() && given.count("texture"))
+    r.conflict("--texture: the run refines the mesh's own vertex colours");
+  if (edit && !m.edit.texture.empty()) {
     edit->texture = r.file(edit->texture, given.count("texture") != 0, m.edit.texture, m.edit.texture_hash, "texture");
     if (m.edit.scribble.empty() && given.count("scribble")) r.conflict("--scribble: the run is a text refinement");
     if (!m.edit.scribble.empty())
@@ -292,7 +293,7 @@ RunPlan plan_run(PaintCliOptions& o, const GivenFlags& given, const std::vector<
   m.concept_dir = o.concept_dir.empty() ? "" : absolute_path(o.concept_dir);
   m.options = {
       o.up, o.unwrap, background_record(o.background), o.turntable_frames, !o.no_view_images, o.allow_external_files};
-  if (edit) {
+  if (edit && !edit->texture.empty()) {  // none: `--colors vertex` refines the mesh's own colours
     m.edit.texture = absolute_path(edit->texture);
     m.edit.texture_hash = file_content_hash(edit->texture);
     if (!edit->scribble.empty()) {

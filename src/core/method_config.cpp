@@ -96,6 +96,7 @@ void visit(GuideConfig& c, Visit&& f) {
 template <typename Visit>
 void visit(ProjectionConfig& c, Visit&& f) {
   f("solver", c.solver);
+  f("target", c.target);
   f("adam_steps", c.adam_steps);
   f("lr", c.lr);
   f("beta1", c.beta1);
@@ -255,7 +256,8 @@ void apply_fast_preset(MethodConfig& c) {
 MethodConfig load_method_config(const std::string& path) {
   const std::string text = read_file_text(path);
   nlohmann::json j;
-  const bool yaml = path.size() > 5 && (path.substr(path.size() - 5) == ".yaml" || path.substr(path.size() - 4) == ".yml");
+  const bool yaml =
+      path.size() > 5 && (path.substr(path.size() - 5) == ".yaml" || path.substr(path.size() - 4) == ".yml");
   if (yaml) {
     j = yaml_to_json(text, path);
   } else {

@@ -93,6 +93,9 @@ struct GuideConfig {
 // Section 4.5: projection back to the atlas.
 struct ProjectionConfig {
   std::string solver = "direct";  // direct (this project) | adam (reference)
+  // What the views are projected onto (s4.5: "back to the mesh vertices or atlas"): atlas (the
+  // reference's) | vertex (per-vertex colours, no UVs needed; `--colors vertex`)
+  std::string target = "atlas";
   int adam_steps = 200;
   float lr = 1e-2f;
   float beta1 = 0.9f;

@@ -25,8 +25,10 @@ json parse_python_json(const std::string& text, const std::string& path) {
     const char c = text[i];
     if (in_string) {
       fixed += c;
-      if (c == '\\' && i + 1 < text.size()) fixed += text[++i];
-      else if (c == '"') in_string = false;
+      if (c == '\\' && i + 1 < text.size())
+        fixed += text[++i];
+      else if (c == '"')
+        in_string = false;
       continue;
     }
     if (c == '"') in_string = true;
@@ -100,7 +102,8 @@ std::string spacing_of(const SchedulerConfig& c, const char* class_default) {
 
 void check_steps(const SchedulerConfig& c, std::int64_t n) {
   if (n < 1 || n > c.num_train_timesteps)
-    fail("scheduler: num_inference_steps " + std::to_string(n) + " outside 1.." + std::to_string(c.num_train_timesteps));
+    fail("scheduler: num_inference_steps " + std::to_string(n) + " outside 1.." +
+         std::to_string(c.num_train_timesteps));
 }
 
 class DDIMScheduler final : public Scheduler {
@@ -253,7 +256,8 @@ class DPMSolverMultistepScheduler final : public Scheduler {
       const auto ratio = last / (n + 1);
       for (std::int64_t i = n; i >= 1; --i) ts.push_back(i * ratio + config_.steps_offset);
     } else {
-      for (auto t : arange_down_rounded(static_cast<double>(last), static_cast<double>(config_.num_train_timesteps) / n))
+      for (auto t :
+           arange_down_rounded(static_cast<double>(last), static_cast<double>(config_.num_train_timesteps) / n))
         ts.push_back(t - 1);
     }
     timesteps_ = ts;
@@ -273,7 +277,9 @@ class DPMSolverMultistepScheduler final : public Scheduler {
       std::vector<std::int64_t> hits;
       for (std::size_t i = 0; i < timesteps_.size(); ++i)
         if (timesteps_[i] == t) hits.push_back(static_cast<std::int64_t>(i));
-      step_index_ = hits.empty() ? static_cast<std::int64_t>(timesteps_.size()) - 1 : hits.size() > 1 ? hits[1] : hits[0];
+      step_index_ = hits.empty()      ? static_cast<std::int64_t>(timesteps_.size()) - 1
+                    : hits.size() > 1 ? hits[1]
+                                      : hits[0];
     }
     if (step_index_ >= static_cast<std::int64_t>(timesteps_.size()))
       fail("DPM-Solver scheduler: more steps than timesteps");
@@ -335,7 +341,8 @@ SchedulerConfig SchedulerConfig::from_json(const json& j, const std::string& pat
   SchedulerConfig c;
   if (!j.contains("_class_name") || !j["_class_name"].is_string()) fail_file(path, "missing '_class_name'");
   c.class_name = j["_class_name"].get<std::string>();
-  if (c.class_name != "DDIMScheduler" && c.class_name != "PNDMScheduler" && c.class_name != "DPMSolverMultistepScheduler")
+  if (c.class_name != "DDIMScheduler" && c.class_name != "PNDMScheduler" &&
+      c.class_name != "DPMSolverMultistepScheduler")
     fail_file(path, "scheduler class '" + c.class_name +
                         "' is not supported (DDIMScheduler, PNDMScheduler, DPMSolverMultistepScheduler)");
   // The class defaults (diffusers 0.25) for keys the file leaves out.
@@ -390,20 +397,53 @@ SchedulerConfig SchedulerConfig::load(const std::string& dir_or_file) {
 
 SchedulerConfig SchedulerConfig::with_class(const std::string& name) const {
   SchedulerConfig c = *this;
-  if (name == "ddim" || name == "DDIMScheduler") c.class_name = "DDIMScheduler";
-  else if (name == "pndm" || name == "PNDMScheduler") c.class_name = "PNDMScheduler", c.skip_prk_steps = true;
+  if (name == "ddim" || name == "DDIMScheduler")
+    c.class_name = "DDIMScheduler";
+  else if (name == "pndm" || name == "PNDMScheduler")
+    c.class_name = "PNDMScheduler", c.skip_prk_steps = true;
   else if (name == "dpmsolver++" || name == "dpm" || name == "DPMSolverMultistepScheduler")
     c.class_name = "DPMSolverMultistepScheduler";
-  else fail("scheduler '" + name + "': expected pndm, ddim or dpmsolver++");
+  else
+    fail("scheduler '" + name + "': expected pndm, ddim or dpmsolver++");
   return c;
+}
+
+// torch.linspace(start, end, steps, dtype=float32) as the reference computed it (PyTorch 1.13's
+// CPU kernel with AVX2, docs/METHOD.md's fixtures): pairs of 8-lane blocks, each block's first
+// value from the nearer end (a fused multiply-add), lane l at first + l * step, and the last
+// steps % 16 values one by one. at::linspace itself differs from it in the last bit for about a
+// fifth of the 1000 betas in libtorch 2.x (another kernel), so the schedule is written out here:
+// every libtorch gives the same betas, alphas_cumprod and sigmas, bit for bit.
+at::Tensor reference_linspace_f32(double start_value, double end_value, std::int64_t steps) {
+  const auto start = static_cast<float>(start_value);
+  const auto end = static_cast<float>(end_value);
+  if (steps == 1) return at::full({1}, start, at::kFloat);
+  const float step = (end - start) / static_cast<float>(steps - 1);
+  const std::int64_t halfway = steps / 2;
+  const auto from_nearer_end = [&](std::int64_t i) {
+    return i < halfway ? std::fma(step, static_cast<float>(i), start)
+                       : std::fma(-step, static_cast<float>(steps - i - 1), end);
+  };
+  constexpr std::int64_t kLanes = 8;
+  std::vector<float> values(static_cast<std::size_t>(steps));
+  std::int64_t i = 0;
+  for (; i + 2 * kLanes <= steps; i += 2 * kLanes) {
+    for (const std::int64_t block : {i, i + kLanes}) {
+      const float first = from_nearer_end(block);
+      for (std::int64_t lane = 0; lane < kLanes; ++lane)
+        values[static_cast<std::size_t>(block + lane)] = std::fma(static_cast<float>(lane), step, first);
+    }
+  }
+  for (; i < steps; ++i) values[static_cast<std::size_t>(i)] = from_nearer_end(i);
+  return at::tensor(values, at::kFloat);
 }
 
 Scheduler::Scheduler(const SchedulerConfig& c) : config_(c) {
   const auto T = c.num_train_timesteps;
   if (c.beta_schedule == "scaled_linear")
-    betas_ = at::linspace(std::sqrt(c.beta_start), std::sqrt(c.beta_end), T, at::kFloat).pow(2);
+    betas_ = reference_linspace_f32(std::sqrt(c.beta_start), std::sqrt(c.beta_end), T).pow(2);
   else
-    betas_ = at::linspace(c.beta_start, c.beta_end, T, at::kFloat);
+    betas_ = reference_linspace_f32(c.beta_start, c.beta_end, T);
   alphas_cumprod_ = at::cumprod(1.0 - betas_, 0);
   final_alpha_cumprod_ = c.set_alpha_to_one ? at::scalar_tensor(1.0, at::kFloat) : alphas_cumprod_[0].clone();
 }
@@ -414,7 +454,8 @@ at::Tensor Scheduler::alpha_prod(std::int64_t t) const {
   return alphas_cumprod_[t];
 }
 
-at::Tensor Scheduler::add_noise(const at::Tensor& original, const at::Tensor& noise, const at::Tensor& timesteps) const {
+at::Tensor Scheduler::add_noise(const at::Tensor& original, const at::Tensor& noise,
+                                const at::Tensor& timesteps) const {
   const auto ts = timesteps.to(at::kLong).flatten();
   if (ts.numel() == 0) fail("scheduler: add_noise without timesteps");
   if (ts.min().item<std::int64_t>() < 0 || ts.max().item<std::int64_t>() >= config_.num_train_timesteps)
@@ -459,8 +500,6 @@ Img2ImgTimesteps img2img_timesteps(const Scheduler& s, double strength) {
   return r;
 }
 
-double strength_from_float(float strength) {
-  return std::round(static_cast<double>(strength) * 1e6) / 1e6;
-}
+double strength_from_float(float strength) { return std::round(static_cast<double>(strength) * 1e6) / 1e6; }
 
 }  // namespace texture::diffusion

@@ -25,11 +25,13 @@ struct Mesh {
   std::vector<Eigen::Vector2f> uvs;       // optional, OBJ convention (v up, origin bottom-left)
   std::vector<Eigen::Vector3i> uv_faces;  // same size as faces when uvs are present
   std::vector<Eigen::Vector3f> normals;   // optional per-position normals
+  std::vector<Eigen::Vector3f> colors;    // optional per-position RGB in [0, 1] (`--colors vertex`)
   std::vector<int> face_material;         // optional, indices into materials
   std::vector<Material> materials;
 
   bool has_uvs() const { return !uvs.empty() && uv_faces.size() == faces.size(); }
   bool has_normals() const { return !normals.empty() && normals.size() == positions.size(); }
+  bool has_colors() const { return !colors.empty() && colors.size() == positions.size(); }
   bool has_texture() const {
     for (const auto& m : materials)
       if (!m.diffuse_texture.empty()) return true;

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "image/color_space.h"
 #include "image/image_io.h"
 #include "io/export_common.h"
 
@@ -52,7 +53,8 @@ void save_glb(const std::string& path, const Mesh& mesh, const Image* texture) {
   const bool uvs = mesh.has_uvs();
 
   // glTF attributes are per vertex: split positions where a corner's UV differs (seams).
-  std::vector<float> positions, normals, texcoords;
+  std::vector<float> positions, normals, texcoords, colors;
+  const bool vertex_colors = mesh.has_colors();
   std::vector<std::uint32_t> indices;
   indices.reserve(mesh.faces.size() * 3);
   std::vector<Eigen::Vector3f> vertex_normals = mesh.normals;
@@ -76,6 +78,8 @@ void save_glb(const std::string& path, const Mesh& mesh, const Image* texture) {
         const float len = n.norm();
         n = std::isfinite(len) && len > 0.f ? Eigen::Vector3f(n / len) : Eigen::Vector3f(0.f, 1.f, 0.f);
         for (int c = 0; c < 3; ++c) normals.push_back(n[c]);
+        if (vertex_colors)
+          for (int c = 0; c < 3; ++c) colors.push_back(srgb_to_linear(mesh.colors[p][c]));
         if (uvs) {
           texcoords.push_back(mesh.uvs[t].x());
           texcoords.push_back(1.f - mesh.uvs[t].y());  // glTF: origin top-left, v down
@@ -101,15 +105,21 @@ void save_glb(const std::string& path, const Mesh& mesh, const Image* texture) {
     return static_cast<int>(accessors.size()) - 1;
   };
   nlohmann::json attributes;
-  const int pos = accessor(bin.add_view(views, positions.data(), positions.size() * 4, kArrayBuffer), vertex_count, "VEC3", kFloat);
+  const int pos =
+      accessor(bin.add_view(views, positions.data(), positions.size() * 4, kArrayBuffer), vertex_count, "VEC3", kFloat);
   // Exact float32 values (double holds them exactly), as the validator compares them.
   accessors[pos]["min"] = {double(lo[0]), double(lo[1]), double(lo[2])};
   accessors[pos]["max"] = {double(hi[0]), double(hi[1]), double(hi[2])};
   attributes["POSITION"] = pos;
-  attributes["NORMAL"] = accessor(bin.add_view(views, normals.data(), normals.size() * 4, kArrayBuffer), vertex_count, "VEC3", kFloat);
+  attributes["NORMAL"] =
+      accessor(bin.add_view(views, normals.data(), normals.size() * 4, kArrayBuffer), vertex_count, "VEC3", kFloat);
   if (uvs)
-    attributes["TEXCOORD_0"] =
-        accessor(bin.add_view(views, texcoords.data(), texcoords.size() * 4, kArrayBuffer), vertex_count, "VEC2", kFloat);
+    attributes["TEXCOORD_0"] = accessor(bin.add_view(views, texcoords.data(), texcoords.size() * 4, kArrayBuffer),
+                                        vertex_count, "VEC2", kFloat);
+  // COLOR_0 is linear RGB (glTF 2.0 3.7.2.1); the colours are stored as images store them (sRGB).
+  if (vertex_colors)
+    attributes["COLOR_0"] =
+        accessor(bin.add_view(views, colors.data(), colors.size() * 4, kArrayBuffer), vertex_count, "VEC3", kFloat);
   const int idx = accessor(bin.add_view(views, indices.data(), indices.size() * 4, kElementArrayBuffer), indices.size(),
                            "SCALAR", kUnsignedInt);
 
@@ -124,6 +134,8 @@ void save_glb(const std::string& path, const Mesh& mesh, const Image* texture) {
     gltf["samplers"] = {{{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 10497}, {"wrapT", 10497}}};
     gltf["textures"] = {{{"sampler", 0}, {"source", 0}}};
     pbr["baseColorTexture"] = {{"index", 0}};
+  } else if (vertex_colors) {
+    pbr["baseColorFactor"] = {1.0, 1.0, 1.0, 1.0};  // the colours alone
   } else {
     const auto& d = mesh.materials.empty() ? std::array<float, 3>{0.8f, 0.8f, 0.8f} : mesh.materials[0].diffuse;
     auto clamp01 = [](float v) { return std::isfinite(v) ? std::min(1.0, std::max(0.0, double(v))) : 0.8; };

@@ -20,6 +20,7 @@
 #include "core/error.h"
 #include "core/file_util.h"
 #include "core/mapped_file.h"
+#include "image/color_space.h"
 #include "image/image_io.h"
 #include "io/mesh_validate.h"
 #include "io/obj_reader.h"
@@ -151,7 +152,8 @@ struct SceneFlattener {
   const aiScene& scene;
   const std::string& path;
   Mesh mesh;
-  bool all_uvs = true, all_normals = true;
+  bool all_uvs = true, all_normals = true, all_colors = true;
+  bool linear_colors = false;  // glTF
   std::unordered_map<FloatKey<3>, int, FloatKeyHash<3>> position_ids;
   std::unordered_map<FloatKey<2>, int, FloatKeyHash<2>> uv_ids;
   std::vector<Eigen::Vector3f> normal_sums;
@@ -181,8 +183,10 @@ struct SceneFlattener {
     if (!m.mVertices || m.mNumVertices == 0) return;
     const bool uvs = m.HasTextureCoords(0);
     const bool normals = m.HasNormals();
+    const bool colors = m.HasVertexColors(0);  // PLY red / green / blue, glTF COLOR_0
     all_uvs = all_uvs && uvs;
     all_normals = all_normals && normals;
+    all_colors = all_colors && colors;
     std::vector<int> pos_id(m.mNumVertices), uv_id(m.mNumVertices, 0);
     for (unsigned v = 0; v < m.mNumVertices; ++v) {
       const aiVector3D p = transform * m.mVertices[v];
@@ -193,6 +197,14 @@ struct SceneFlattener {
       if (inserted) {
         mesh.positions.emplace_back(xyz[0], xyz[1], xyz[2]);
         normal_sums.emplace_back(Eigen::Vector3f::Zero());
+        // A welded position keeps the colour of its first corner. glTF's COLOR_0 is linear;
+        // the Mesh holds colours as images do (sRGB), as PLY and OBJ files store them.
+        const aiColor4D c = colors ? m.mColors[0][v] : aiColor4D(0.f, 0.f, 0.f, 1.f);
+        auto channel = [&](float x) {
+          const float v01 = std::isfinite(x) ? std::clamp(x, 0.f, 1.f) : 0.f;
+          return linear_colors ? linear_to_srgb(v01) : v01;
+        };
+        mesh.colors.emplace_back(channel(c.r), channel(c.g), channel(c.b));
       }
       pos_id[v] = it->second;
       if (normals) {
@@ -302,6 +314,7 @@ Mesh load_with_assimp(const std::string& path, const std::string& ext, const std
   if (!scene->mRootNode || scene->mNumMeshes == 0) fail_file(path, "no faces");
 
   SceneFlattener flat(*scene, path);
+  flat.linear_colors = ext == ".gltf" || ext == ".glb";
   flat.visit(*scene->mRootNode, aiMatrix4x4());
   Mesh mesh = std::move(flat.mesh);
   if (!flat.all_uvs) {  // partial UVs would leave some faces without a place in the atlas
@@ -309,6 +322,7 @@ Mesh load_with_assimp(const std::string& path, const std::string& ext, const std
     mesh.uv_faces.clear();
   }
   if (flat.all_normals) mesh.normals = normals_from_sums(flat.normal_sums);
+  if (!flat.all_colors) mesh.colors.clear();
   for (unsigned i = 0; i < scene->mNumMaterials; ++i)
     mesh.materials.push_back(scene->mMaterials[i] ? convert_material(*scene, *scene->mMaterials[i], path, options)
                                                   : Material{});

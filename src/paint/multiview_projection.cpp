@@ -7,6 +7,7 @@
 #include "paint/projection.h"
 #include "paint/texel_taps.h"
 #include "paint/trimap.h"
+#include "paint/vertex_colors.h"
 #include "render/camera.h"
 #include "render/rasterizer.h"
 #include "paint/surface_fill.h"
@@ -15,7 +16,8 @@ namespace texture {
 
 MultiviewProjection project_views(const Mesh& mesh, const std::vector<ViewImage>& views, const MethodConfig& cfg) {
   if (views.empty()) fail("project: no view given");
-  if (!mesh.has_uvs()) fail("project: the mesh has no UVs");
+  const bool vertex = parse_color_target(cfg.projection.target) == ColorTarget::vertex;
+  if (!vertex && !mesh.has_uvs()) fail("project: the mesh has no UVs");
   const int n = cfg.atlas.texture_size;
   if (n < 2 || (n & (n - 1)) != 0 || n > 16384)
     fail("project: the texture size must be a power of two in [2, 16384], got " + std::to_string(n));
@@ -30,11 +32,21 @@ MultiviewProjection project_views(const Mesh& mesh, const std::vector<ViewImage>
   }
   MultiviewProjection out;
   const auto& dc = cfg.trimap.default_color;
-  out.atlas = Image(n, n, 3);
-  for (std::size_t i = 0; i < static_cast<std::size_t>(n) * n; ++i)
-    for (int c = 0; c < 3; ++c) out.atlas.data[3 * i + c] = dc[c];  // unpainted: the sentinel
-  out.meta = Image(n, n, 3, 0.f);
-  out.painted.assign(static_cast<std::size_t>(n) * n, 0);
+  if (vertex) {  // one texel per vertex (paint/vertex_colors.h)
+    out.atlas = vertex_color_image(mesh.positions.size(), 3, dc);
+    out.meta = vertex_color_image(mesh.positions.size(), 3, {0.f, 0.f, 0.f});
+  } else {
+    out.atlas = Image(n, n, 3);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(n) * n; ++i)
+      for (int c = 0; c < 3; ++c) out.atlas.data[3 * i + c] = dc[c];  // unpainted: the sentinel
+    out.meta = Image(n, n, 3, 0.f);
+  }
+  out.painted.assign(static_cast<std::size_t>(out.atlas.width) * out.atlas.height, 0);
+  const auto render = [&](const RasterFrame& frame, const Image& colors, const Image* background, bool clamp,
+                          bool painted_only) {
+    if (!vertex) return render_from_frame(frame, colors, background, clamp);
+    return render_vertex_colors(frame, mesh, colors, background, clamp, painted_only ? &out.painted : nullptr, dc);
+  };
 
   for (const auto& v : views) {
     const std::string what = v.name.empty() ? "project: view" : v.name;
@@ -42,8 +54,8 @@ MultiviewProjection project_views(const Mesh& mesh, const std::vector<ViewImage>
     require_object_in_frame(frame, what);
     // The same renders the painting loop takes: the atlas as is over the image (whose
     // background is the photo's), the meta texture, and the z-normals.
-    const Image rgb_raw = render_from_frame(frame, out.atlas, &v.image, true);
-    Image z_cache = render_from_frame(frame, out.meta, nullptr, false);
+    const Image rgb_raw = render(frame, out.atlas, &v.image, true, true);
+    Image z_cache = render(frame, out.meta, nullptr, false, false);
     for (float& z : z_cache.data) z = std::min(std::max(z, 0.f), 1.f);
     const TrimapInputs ti = trimap_inputs_from_render(frame, rgb_raw, z_cache);
     const Trimap trimap = calculate_trimap(ti, TrimapMode::generation, cfg.trimap);
@@ -54,6 +66,7 @@ MultiviewProjection project_views(const Mesh& mesh, const std::vector<ViewImage>
     pb.target = v.image;
     pb.update_mask = trimap.update;
     pb.z_normals = ti.z_normals;
+    pb.vertex_mesh = vertex ? &mesh : nullptr;
     ProjectionMask mask;
     const ProjectionResult r = project_back(pb, z_cache, out.atlas, out.meta, cfg.projection, &mask);
 
@@ -63,6 +76,10 @@ MultiviewProjection project_views(const Mesh& mesh, const std::vector<ViewImage>
     for (std::size_t i = 0; i < frame.pixels(); ++i) {
       if (!(mask.weights.data[i] > 0.f) || !frame.mask[i]) continue;
       ++s.weighted_pixels;
+      if (vertex) {
+        for (int k = 0; k < 3; ++k) out.painted[static_cast<std::size_t>(mesh.faces[frame.face_id[i]][k])] = 1;
+        continue;
+      }
       const TexelTaps t = texel_taps(frame.uv[2 * i], frame.uv[2 * i + 1], n, n);
       for (int k = 0; k < 4; ++k)
         if (t.index[k] >= 0 && t.weight[k] > 0.f) out.painted[t.index[k]] = 1;
@@ -73,7 +90,10 @@ MultiviewProjection project_views(const Mesh& mesh, const std::vector<ViewImage>
     s.seconds = r.seconds;
     out.views.push_back(s);
   }
-  finish_atlas(mesh, out.atlas, out.painted, cfg.atlas.gutter, &out.filled);
+  if (vertex)
+    out.filled = fill_vertices_from_surface(mesh, out.atlas, out.painted);
+  else
+    finish_atlas(mesh, out.atlas, out.painted, cfg.atlas.gutter, &out.filled);
   return out;
 }
 

@@ -17,7 +17,7 @@ namespace texture {
 
 struct ViewImage {
   ViewSpec view;
-  Image image;      // 3 channels, render_size x render_size
+  Image image;       // 3 channels, render_size x render_size
   std::string name;  // for error messages (the file name)
 };
 
@@ -31,6 +31,8 @@ struct ViewProjectionStats {
 };
 
 struct MultiviewProjection {
+  // With projection.target "vertex" the colours of the vertices instead (paint/vertex_colors.h
+  // layout; `painted` and `filled` one flag per vertex, no padding).
   Image atlas;                        // 3 channels, filled and padded
   Image meta;                         // 3 channels: channel 0 = best z-normal per texel
   std::vector<std::uint8_t> painted;  // texels some view's loss constrained (before filling)
@@ -38,7 +40,7 @@ struct MultiviewProjection {
   std::vector<ViewProjectionStats> views;
 };
 
-// `mesh`: normalised (METHOD.md s2), with UVs. Texture size and solver come from
+// `mesh`: normalised (METHOD.md s2), with UVs unless projecting onto the vertices. Texture size and solver come from
 // cfg.atlas.texture_size and cfg.projection.solver; the render size from the images (all
 // must be square, of one size). Errors: no views, a mesh without UVs, an image of another
 // size or not RGB, a view with the mesh out of frame.

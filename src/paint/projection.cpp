@@ -11,6 +11,7 @@
 #include "core/stopwatch.h"
 #include "image/ops.h"
 #include "paint/texel_taps.h"
+#include "paint/vertex_colors.h"
 #include "render/parallel.h"
 
 namespace texture {
@@ -31,13 +32,13 @@ void require_image(const Image& img, int w, int h, int min_channels, const char*
 // A is stored as a 9-point stencil over the touched ("active") texels.
 struct StencilSystem {
   int channels = 0;
-  std::vector<std::int32_t> texel;             // active -> texel index
-  std::vector<std::array<double, 9>> a;        // coefficient to neighbour (dy + 1) * 3 + dx + 1
-  std::vector<std::array<std::int32_t, 9>> nb; // active index of that neighbour, -1 if none
-  std::vector<double> rhs;                     // active * channels: sum w b_k t
-  std::vector<double> tap_weight;              // active: sum w b_k (the splat's denominator)
-  std::array<double, 4> target_energy{};       // per channel: sum w t^2 (the loss at x = 0)
-  std::size_t pixels = 0;                      // pixels with w > 0 (the loss is a mean over them)
+  std::vector<std::int32_t> texel;              // active -> texel index
+  std::vector<std::array<double, 9>> a;         // coefficient to neighbour (dy + 1) * 3 + dx + 1
+  std::vector<std::array<std::int32_t, 9>> nb;  // active index of that neighbour, -1 if none
+  std::vector<double> rhs;                      // active * channels: sum w b_k t
+  std::vector<double> tap_weight;               // active: sum w b_k (the splat's denominator)
+  std::array<double, 4> target_energy{};        // per channel: sum w t^2 (the loss at x = 0)
+  std::size_t pixels = 0;                       // pixels with w > 0 (the loss is a mean over them)
   std::size_t size() const { return texel.size(); }
 };
 
@@ -89,7 +90,8 @@ StencilSystem build_system(const RasterFrame& frame, int tex_w, int tex_h, int c
       const std::int32_t row = active[t.index[k]];
       const double wb = w * t.weight[k];
       s.tap_weight[row] += wb;
-      for (int c = 0; c < channels; ++c) s.rhs[static_cast<std::size_t>(row) * channels + c] += wb * target(pixel[q], c);
+      for (int c = 0; c < channels; ++c)
+        s.rhs[static_cast<std::size_t>(row) * channels + c] += wb * target(pixel[q], c);
       const int xk = t.index[k] % tex_w, yk = t.index[k] / tex_w;
       for (int l = 0; l < 4; ++l) {
         if (t.index[l] < 0 || t.weight[l] == 0.f) continue;
@@ -101,23 +103,129 @@ StencilSystem build_system(const RasterFrame& frame, int tex_w, int tex_h, int c
   return s;
 }
 
-void stencil_multiply(const StencilSystem& s, const std::vector<double>& x, std::vector<double>& y) {
-  const int c = s.channels;
-  const std::size_t n = s.size();
-  // Rows are independent: split them into chunks for the cores (the stencil pass is the
-  // solver's main cost).
+// y = A x row by row. Rows are independent: split them into chunks for the cores (the matrix
+// pass is the solver's main cost). `row(j, acc)` adds row j's products to acc[channel].
+template <typename Row>
+void multiply_rows(std::size_t n, int c, std::vector<double>& y, Row row) {
   const int chunks = n < 4096 ? 1 : 16;
   render_detail::parallel_for(chunks, 0, [&](int chunk) {
     const std::size_t lo = n * chunk / chunks, hi = n * (chunk + 1) / chunks;
     for (std::size_t j = lo; j < hi; ++j) {
       double acc[4] = {0, 0, 0, 0};
-      for (int d = 0; d < 9; ++d) {
-        const std::int32_t k = s.nb[j][d];
-        if (k < 0) continue;
-        const double a = s.a[j][d];
-        for (int ch = 0; ch < c; ++ch) acc[ch] += a * x[static_cast<std::size_t>(k) * c + ch];
-      }
+      row(j, acc);
       for (int ch = 0; ch < c; ++ch) y[j * c + ch] = acc[ch];
+    }
+  });
+}
+
+void stencil_multiply(const StencilSystem& s, const std::vector<double>& x, std::vector<double>& y) {
+  const int c = s.channels;
+  multiply_rows(s.size(), c, y, [&](std::size_t j, double* acc) {
+    for (int d = 0; d < 9; ++d) {
+      const std::int32_t k = s.nb[j][d];
+      if (k < 0) continue;
+      const double a = s.a[j][d];
+      for (int ch = 0; ch < c; ++ch) acc[ch] += a * x[static_cast<std::size_t>(k) * c + ch];
+    }
+  });
+}
+
+// The same normal equations with the mesh's vertices as unknowns (`--colors vertex`): a pixel
+// is b0 c0 + b1 c1 + b2 c2 of its face's corners, so each face the view shows adds a 3x3 block
+// sum w b_k b_l. The blocks are kept per face and multiplied per vertex by gathering the faces
+// around it (rows independent, so the cores split them as in the atlas's stencil pass).
+struct VertexSystem {
+  int channels = 0;
+  std::vector<std::int32_t> texel;                     // active -> vertex index (its texel in the colour image)
+  std::vector<std::array<std::int32_t, 3>> face_rows;  // active face -> active index of its corners
+  std::vector<std::array<double, 9>> block;            // active face -> sum w b_k b_l, row-major
+  std::vector<std::size_t> incidence_start;            // active vertex -> first of its (face * 3 + corner)
+  std::vector<std::int32_t> incidence;
+  std::vector<double> diag;
+  std::vector<double> rhs;
+  std::vector<double> tap_weight;
+  std::array<double, 4> target_energy{};
+  std::size_t pixels = 0;
+  std::size_t size() const { return texel.size(); }
+};
+
+double diagonal(const VertexSystem& s, std::size_t j) { return s.diag[j]; }
+
+template <typename Weight, typename Target>
+VertexSystem build_vertex_system(const RasterFrame& frame, const Mesh& mesh, int channels, Weight weight,
+                                 Target target) {
+  VertexSystem s;
+  s.channels = channels;
+  std::vector<std::int32_t> active(mesh.positions.size(), -1);
+  std::vector<std::int32_t> face_active(mesh.faces.size(), -1);
+  for (std::size_t i = 0; i < frame.pixels(); ++i) {
+    const double w = weight(i);
+    const std::int32_t f = frame.face_id[i];
+    if (!(w > 0) || !frame.mask[i] || f < 0) continue;
+    ++s.pixels;
+    if (face_active[f] < 0) {
+      face_active[f] = static_cast<std::int32_t>(s.face_rows.size());
+      std::array<std::int32_t, 3> rows{};
+      for (int k = 0; k < 3; ++k) {
+        const std::int32_t v = mesh.faces[f][k];
+        if (active[v] < 0) {
+          active[v] = static_cast<std::int32_t>(s.texel.size());
+          s.texel.push_back(v);
+        }
+        rows[k] = active[v];
+      }
+      s.face_rows.push_back(rows);
+    }
+  }
+  const std::size_t n = s.size();
+  s.block.assign(s.face_rows.size(), {});
+  s.rhs.assign(n * channels, 0.0);
+  s.tap_weight.assign(n, 0.0);
+  for (std::size_t i = 0; i < frame.pixels(); ++i) {
+    const double w = weight(i);
+    const std::int32_t f = frame.face_id[i];
+    if (!(w > 0) || !frame.mask[i] || f < 0) continue;
+    const std::int32_t af = face_active[f];
+    const float* b = &frame.barycentric[3 * i];
+    for (int c = 0; c < channels; ++c) {
+      const double v = target(i, c);
+      s.target_energy[c] += w * v * v;
+    }
+    for (int k = 0; k < 3; ++k) {
+      const std::int32_t row = s.face_rows[af][k];
+      const double wb = w * b[k];
+      s.tap_weight[row] += wb;
+      for (int c = 0; c < channels; ++c) s.rhs[static_cast<std::size_t>(row) * channels + c] += wb * target(i, c);
+      for (int l = 0; l < 3; ++l) s.block[af][k * 3 + l] += wb * b[l];
+    }
+  }
+  s.incidence_start.assign(n + 1, 0);
+  for (const auto& rows : s.face_rows)
+    for (const std::int32_t r : rows) ++s.incidence_start[static_cast<std::size_t>(r) + 1];
+  for (std::size_t j = 0; j < n; ++j) s.incidence_start[j + 1] += s.incidence_start[j];
+  s.incidence.resize(s.incidence_start[n]);
+  std::vector<std::size_t> cursor(s.incidence_start.begin(), s.incidence_start.end() - 1);
+  s.diag.assign(n, 0.0);
+  for (std::size_t af = 0; af < s.face_rows.size(); ++af)
+    for (int k = 0; k < 3; ++k) {
+      const std::int32_t r = s.face_rows[af][k];
+      s.incidence[cursor[r]++] = static_cast<std::int32_t>(af * 3 + k);
+      s.diag[r] += s.block[af][k * 3 + k];
+    }
+  return s;
+}
+
+void stencil_multiply(const VertexSystem& s, const std::vector<double>& x, std::vector<double>& y) {
+  const int c = s.channels;
+  multiply_rows(s.size(), c, y, [&](std::size_t j, double* acc) {
+    for (std::size_t e = s.incidence_start[j]; e < s.incidence_start[j + 1]; ++e) {
+      const std::size_t af = static_cast<std::size_t>(s.incidence[e]) / 3;
+      const int k = s.incidence[e] % 3;
+      for (int l = 0; l < 3; ++l) {
+        const double a = s.block[af][k * 3 + l];
+        const std::size_t col = static_cast<std::size_t>(s.face_rows[af][l]);
+        for (int ch = 0; ch < c; ++ch) acc[ch] += a * x[col * c + ch];
+      }
     }
   });
 }
@@ -129,10 +237,13 @@ void stencil_multiply(const StencilSystem& s, const std::vector<double>& x, std:
 // proportion to its diagonal: plain Jacobi sends such texels to +-1e4 at the first step
 // (the loss does not see them; every other view does). With the floor they move no faster
 // than a moderately seen texel, so the undetermined directions stay near the start.
-std::vector<double> floored_inverse_diagonal(const StencilSystem& s, double floor_fraction) {
+double diagonal(const StencilSystem& s, std::size_t j) { return s.a[j][4]; }
+
+template <typename System>
+std::vector<double> floored_inverse_diagonal(const System& s, double floor_fraction) {
   const std::size_t n = s.size();
   std::vector<double> d(n);
-  for (std::size_t j = 0; j < n; ++j) d[j] = s.a[j][4];
+  for (std::size_t j = 0; j < n; ++j) d[j] = diagonal(s, j);
   double floor = 0;
   if (floor_fraction > 0 && n > 0) {
     std::vector<double> sorted = d;
@@ -148,7 +259,8 @@ std::vector<double> floored_inverse_diagonal(const StencilSystem& s, double floo
 // at the first of: the normal-equation residual below relative_tolerance; the loss (tracked
 // exactly from the CG scalars) below absolute_loss; the last stall_window steps lowering the
 // loss by less than stall_tolerance of its current value; max_iterations.
-int solve_cg(const StencilSystem& s, std::vector<double>& x, const DirectSolverOptions& opt) {
+template <typename System>
+int solve_cg(const System& s, std::vector<double>& x, const DirectSolverOptions& opt) {
   const int c = s.channels;
   const std::size_t n = s.size();
   if (n == 0) return 0;
@@ -230,8 +342,8 @@ int solve_cg(const StencilSystem& s, std::vector<double>& x, const DirectSolverO
 // touch them (sum w b t / sum w b), the others from their current value: CG only moves the
 // start within the directions the view constrains, so every undetermined direction keeps
 // the start's value -- a local average of the painted view rather than the sentinel colour.
-template <typename Seen>
-int fit_channels(const StencilSystem& s, Image& texture, int channels, const DirectSolverOptions& opt, Seen seen) {
+template <typename System, typename Seen>
+int fit_channels(const System& s, Image& texture, int channels, const DirectSolverOptions& opt, Seen seen) {
   std::vector<double> x(s.size() * channels);
   for (std::size_t j = 0; j < s.size(); ++j) {
     const bool splat = opt.splat_start && !seen(s.texel[j]) && s.tap_weight[j] > 0;
@@ -242,7 +354,8 @@ int fit_channels(const StencilSystem& s, Image& texture, int channels, const Dir
   const int it = solve_cg(s, x, opt);
   for (std::size_t j = 0; j < s.size(); ++j)
     for (int c = 0; c < channels; ++c)
-      texture.data[static_cast<std::size_t>(s.texel[j]) * texture.channels + c] = static_cast<float>(x[j * channels + c]);
+      texture.data[static_cast<std::size_t>(s.texel[j]) * texture.channels + c] =
+          static_cast<float>(x[j * channels + c]);
   return it;
 }
 
@@ -291,7 +404,8 @@ void validate_problem(const ProjectionProblem& p, const Image& texture, const Im
   require_image(p.target, f.width, f.height, 3, "the painted view");
   require_image(p.weights, f.width, f.height, 1, "the weights");
   require_image(p.z_cache, f.width, f.height, 1, "the z cache");
-  if (texture.channels != 3 || texture.width < 2 || texture.height < 2) fail("projection: the texture must be RGB, at least 2x2");
+  if (texture.channels != 3 || texture.width < 2 || texture.height < 2)
+    fail("projection: the texture must be RGB, at least 2x2");
   if (meta_texture.channels < 1 || meta_texture.width != texture.width || meta_texture.height != texture.height)
     fail("projection: the meta texture must have the texture's size");
   for (float v : p.target.data)
@@ -348,7 +462,8 @@ ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& text
   ProjectionResult r;
   auto t = SteadyClock::now();
   const StencilSystem rgb = build_system(
-      f, texture.width, texture.height, 3, [&](std::size_t i) { return double(p.weights.data[i * p.weights.channels]); },
+      f, texture.width, texture.height, 3,
+      [&](std::size_t i) { return double(p.weights.data[i * p.weights.channels]); },
       [&](std::size_t i, int c) { return double(p.target.data[3 * i + c]); });
   r.system_seconds += seconds_since(t);
   t = SteadyClock::now();
@@ -366,6 +481,51 @@ ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& text
   r.meta_render = render_from_frame(f, meta_texture, nullptr, false);
   r.iterations = std::max(r.iterations_rgb, r.iterations_meta);
   r.loss = loss_from_renders(p, r.rgb_render, r.meta_render);  // the renders just made
+  r.seconds = seconds_since(t0);
+  return r;
+}
+
+ProjectionResult solve_projection_vertices(const ProjectionProblem& p, const Mesh& mesh, Image& colors,
+                                           Image& meta_colors, const DirectSolverOptions& options) {
+  if (!p.frame) fail("projection: no raster frame");
+  const RasterFrame& f = *p.frame;
+  if (f.face_id.size() != f.pixels() || f.barycentric.size() != 3 * f.pixels() || f.mask.size() != f.pixels())
+    fail("projection: the raster frame has no face ids and barycentric weights");
+  require_image(p.background, f.width, f.height, 3, "the background");
+  require_image(p.target, f.width, f.height, 3, "the painted view");
+  require_image(p.weights, f.width, f.height, 1, "the weights");
+  require_image(p.z_cache, f.width, f.height, 1, "the z cache");
+  require_vertex_image(colors, mesh, "projection: the vertex colours");
+  if (colors.channels != 3) fail("projection: the vertex colours must be RGB");
+  if (meta_colors.channels < 1 || meta_colors.width != colors.width || meta_colors.height != colors.height)
+    fail("projection: the vertex meta colours must have the colours' layout");
+  for (float v : p.target.data)
+    if (!std::isfinite(v)) fail("projection: the painted view holds a non-finite value");
+  const auto t0 = SteadyClock::now();
+  const auto seen = [&](std::int32_t vertex) {
+    return meta_colors.data[static_cast<std::size_t>(vertex) * meta_colors.channels] > 0.f;
+  };
+  ProjectionResult r;
+  auto t = SteadyClock::now();
+  const VertexSystem rgb = build_vertex_system(
+      f, mesh, 3, [&](std::size_t i) { return double(p.weights.data[i * p.weights.channels]); },
+      [&](std::size_t i, int c) { return double(p.target.data[3 * i + c]); });
+  r.system_seconds += seconds_since(t);
+  t = SteadyClock::now();
+  r.iterations_rgb = fit_channels(rgb, colors, 3, options, seen);
+  r.cg_seconds += seconds_since(t);
+  t = SteadyClock::now();
+  const VertexSystem meta = build_vertex_system(
+      f, mesh, 1, [&](std::size_t i) { return f.mask[i] ? 1.0 : 0.0; },
+      [&](std::size_t i, int) { return double(p.z_cache.data[i * p.z_cache.channels]); });
+  r.system_seconds += seconds_since(t);
+  t = SteadyClock::now();
+  r.iterations_meta = fit_channels(meta, meta_colors, 1, options, seen);
+  r.cg_seconds += seconds_since(t);
+  r.rgb_render = render_vertex_colors(f, mesh, colors, &p.background, true);
+  r.meta_render = render_vertex_colors(f, mesh, meta_colors, nullptr, false);
+  r.iterations = std::max(r.iterations_rgb, r.iterations_meta);
+  r.loss = loss_from_renders(p, r.rgb_render, r.meta_render);
   r.seconds = seconds_since(t0);
   return r;
 }
@@ -393,7 +553,11 @@ ProjectionResult project_back(const ProjectBackInputs& in, Image& z_cache, Image
   p.weights = mask_out ? m.weights : std::move(m.weights);  // 6 MB: not copied when unused
   p.z_cache = z_cache;
   ProjectionResult r;
-  if (cfg.solver == "direct") {
+  if (in.vertex_mesh) {
+    if (cfg.solver != "direct")
+      fail("config: projection.solver '" + cfg.solver + "' fits an atlas; vertex colours use 'direct'");
+    r = solve_projection_vertices(p, *in.vertex_mesh, texture, meta_texture);
+  } else if (cfg.solver == "direct") {
     r = solve_projection_direct(p, texture, meta_texture);
   } else if (cfg.solver == "adam") {
     const AdamProjectionSolver adam = adam_solver.load();

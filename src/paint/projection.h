@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/method_config.h"
+#include "geometry/mesh.h"
 #include "image/image.h"
 #include "image/mask.h"
 #include "render/raster_frame.h"
@@ -59,11 +60,11 @@ struct ProjectionLoss {
 ProjectionLoss projection_loss(const ProjectionProblem& p, const Image& texture, const Image& meta_texture);
 
 struct ProjectionResult {
-  Image rgb_render;   // clamped colour render over the background
-  Image meta_render;  // meta render over black, not clamped
-  ProjectionLoss loss;               // of the returned texture and meta texture
-  std::vector<float> loss_curve;     // adam: loss before each step (float32, the reference's)
-  int iterations = 0;                // adam steps, or CG iterations (the larger of the solves)
+  Image rgb_render;               // clamped colour render over the background
+  Image meta_render;              // meta render over black, not clamped
+  ProjectionLoss loss;            // of the returned texture and meta texture
+  std::vector<float> loss_curve;  // adam: loss before each step (float32, the reference's)
+  int iterations = 0;             // adam steps, or CG iterations (the larger of the solves)
   double seconds = 0;
   // direct solver only: iterations of each solve, and where the time went
   int iterations_rgb = 0, iterations_meta = 0;
@@ -106,6 +107,12 @@ struct DirectSolverOptions {
 ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& texture, Image& meta_texture,
                                          const DirectSolverOptions& options = {});
 
+// The same fit with the mesh's vertices as the unknowns (`--colors vertex`,
+// paint/vertex_colors.h): `colors` and `meta_colors` are vertex colour images, a pixel's value is
+// its face's corners mixed by the barycentric weights, and the frame needs no UVs.
+ProjectionResult solve_projection_vertices(const ProjectionProblem& p, const Mesh& mesh, Image& colors,
+                                           Image& meta_colors, const DirectSolverOptions& options = {});
+
 // Everything project_back does for one view: mask, z-cache update (in place on `z_cache`),
 // fit by cfg.solver ("direct" or "adam"). `mask_out` receives step 1 when non-null.
 struct ProjectBackInputs {
@@ -114,6 +121,9 @@ struct ProjectBackInputs {
   Image target;      // rgb_output, 3 channels
   Mask update_mask;  // trimap update mask
   Image z_normals;   // 1 channel, clamp(n_z, 0, 1)
+  // Set: `texture` and `meta_texture` are this mesh's vertex colours (paint/vertex_colors.h), fitted
+  // by solve_projection_vertices (the "direct" solver only).
+  const Mesh* vertex_mesh = nullptr;
 };
 ProjectionResult project_back(const ProjectBackInputs& in, Image& z_cache, Image& texture, Image& meta_texture,
                               const ProjectionConfig& cfg, ProjectionMask* mask_out = nullptr);

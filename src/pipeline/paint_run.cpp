@@ -14,6 +14,8 @@
 #include "image/image_io.h"
 #include "io/glb_export.h"
 #include "io/obj_export.h"
+#include "io/ply_export.h"
+#include "paint/vertex_colors.h"
 #include "paint/surface_fill.h"
 #include "pipeline/run_coverage.h"
 #include "pipeline/run_dir.h"
@@ -30,14 +32,26 @@ namespace {
 
 void write_outputs(const PreparedMesh& prepared, const MethodConfig& config, const Image& texture,
                    const PaintJob& job) {
-  save_png((job.run_dir / "texture.png").string(), texture);
+  const ColorTarget target = parse_color_target(config.projection.target);
   Mesh original = prepared.mesh;  // exports go back to the frame the mesh was read in
   invert_transform(original, prepared.transform);
   compute_vertex_normals(original);
-  save_obj((job.run_dir / "mesh.obj").string(), original, &texture);
-  save_glb((job.run_dir / "mesh.glb").string(), original, &texture);
+  if (target == ColorTarget::vertex) {
+    // mesh.ply and mesh.glb carry the colours per vertex (PLY red / green / blue, glTF COLOR_0).
+    original.colors = vertex_colors_of(texture, original.positions.size());
+    original.materials.clear();
+    original.face_material.clear();
+    save_ply((job.run_dir / "mesh.ply").string(), original);
+    save_glb((job.run_dir / "mesh.glb").string(), original, nullptr);
+  } else {
+    original.colors.clear();  // an input's vertex colours would tint the painted texture in viewers
+    save_png((job.run_dir / "texture.png").string(), texture);
+    save_obj((job.run_dir / "mesh.obj").string(), original, &texture);
+    save_glb((job.run_dir / "mesh.glb").string(), original, &texture);
+  }
   if (job.turntable_frames > 0) {
-    const auto frames = render_turntable(prepared.mesh, texture, config, job.turntable_frames, job.turntable_size);
+    const auto frames =
+        render_turntable(prepared.mesh, texture, config, job.turntable_frames, job.turntable_size, target);
     fs::create_directories(job.run_dir / "turntable");
     for (size_t i = 0; i < frames.size(); ++i) {
       char name[32];
@@ -68,18 +82,23 @@ class TimedGenerator : public ViewGenerator {
 
 // --progress json after a view: the latest view image (its diffusion output; the render when
 // the view was skipped) and the atlas after it, when view images are written.
-nlohmann::json view_event(const PaintJob& job, const ViewResult& result, int views) {
+nlohmann::json view_event(const PaintJob& job, const ViewResult& result, int views, bool atlas) {
   nlohmann::json event = {{"view", result.view_index + 1}, {"views", views}, {"skipped", result.skipped}};
   const fs::path dir = view_image_dir(job.run_dir, result.view_index);
   event["image"] = job.save_view_images
                        ? nlohmann::json((dir / (result.skipped ? "render.png" : "output.png")).string())
                        : nlohmann::json(nullptr);
-  event["atlas"] =
-      job.save_view_images && !result.skipped ? nlohmann::json((dir / "atlas.png").string()) : nlohmann::json(nullptr);
+  event["atlas"] = job.save_view_images && !result.skipped && atlas ? nlohmann::json((dir / "atlas.png").string())
+                                                                    : nlohmann::json(nullptr);
   return event;
 }
 
 }  // namespace
+
+UvPolicy paint_uv_policy(const MethodConfig& config, bool unwrap) {
+  if (parse_color_target(config.projection.target) == ColorTarget::vertex) return UvPolicy::none;
+  return unwrap ? UvPolicy::unwrap : UvPolicy::keep_or_unwrap;
+}
 
 PreparedMesh prepare_mesh(const std::string& path, const MeshLoadOptions& load, const MethodConfig& config,
                           UvPolicy uvs) {
@@ -87,7 +106,7 @@ PreparedMesh prepare_mesh(const std::string& path, const MeshLoadOptions& load, 
   p.mesh = load_mesh(path, load);
   if (uvs == UvPolicy::require && !p.mesh.has_uvs())
     fail_file(path, "has no UVs, so no texture atlas can belong to it (export the mesh with its UVs)");
-  if (!p.mesh.has_uvs() || uvs == UvPolicy::unwrap) {
+  if (uvs != UvPolicy::none && (!p.mesh.has_uvs() || uvs == UvPolicy::unwrap)) {
     UnwrapOptions options;
     options.resolution = config.atlas.texture_size;
     options.gutter = config.atlas.gutter;
@@ -99,13 +118,15 @@ PreparedMesh prepare_mesh(const std::string& path, const MeshLoadOptions& load, 
 }
 
 std::vector<Image> render_turntable(const Mesh& mesh, const Image& texture, const MethodConfig& config, int frames,
-                                    int size) {
+                                    int size, ColorTarget colors) {
   std::vector<Image> out;
   const float white[3] = {1.f, 1.f, 1.f};
+  const Image white_background(size, size, 3, 1.f);
   for (int i = 0; i < frames; ++i) {
     const ViewSpec view{360.f * static_cast<float>(i) / static_cast<float>(frames), 60.f, 1.5f};
     const RasterFrame frame = rasterize(mesh, orbit_camera(view, config.camera, size));
-    out.push_back(render_color(frame, texture, white));
+    out.push_back(colors == ColorTarget::vertex ? render_vertex_colors(frame, mesh, texture, &white_background, true)
+                                                : render_color(frame, texture, white));
   }
   return out;
 }
@@ -125,8 +146,11 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
     if (checkpoint->mesh_fingerprint != fingerprint)
       fail_file(job.run_dir.string(), "the checkpoint belongs to another mesh (or other UVs)");
     if (checkpoint->seed != config.guide.seed) fail_file(job.run_dir.string(), "the checkpoint has another seed");
-    if (checkpoint->state.texture.width != config.atlas.texture_size)
-      fail_file(job.run_dir.string(), "the checkpoint has another texture size");
+    const Image expected = painter.initial_state().texture;  // the atlas's or the vertex colours' layout
+    if (checkpoint->state.texture.width != expected.width || checkpoint->state.texture.height != expected.height)
+      fail_file(job.run_dir.string(), painter.color_target() == ColorTarget::vertex
+                                          ? "the checkpoint holds no vertex colours of this mesh (another --colors?)"
+                                          : "the checkpoint has another texture size (or holds vertex colours)");
     state = std::move(checkpoint->state);
   } else {
     if (fs::exists(checkpoint_path(job.run_dir)))
@@ -159,7 +183,7 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
         {"diffusion", timed.seconds}, {"projection", projection_s}, {"other", total - timed.seconds - projection_s}};
   };
   RunRecorder recorder(job.run_dir, prepared.mesh, state.next_view, job.quiet,  // summary.json, report.html
-                      job.painter.trimap_mode == TrimapMode::generation ? "paint" : "edit");
+                       job.painter.trimap_mode == TrimapMode::generation ? "paint" : "edit");
   while (coverage.has_next(state, painter)) {
     const int views = painter.view_count();
     if (interrupt_requested() || (job.should_stop && job.should_stop())) break;
@@ -170,23 +194,27 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
       if (json)
         json->emit("step", static_cast<long>(v) * steps + i,
                    {{"view", v + 1}, {"views", views}, {"step", i}, {"steps", n}});
-      progress.update(static_cast<long>(v) * steps + i,
-                      "view " + std::to_string(v + 1) + "/" + std::to_string(views) + " step " + std::to_string(i) +
-                          "/" + std::to_string(n));
+      progress.update(static_cast<long>(v) * steps + i, "view " + std::to_string(v + 1) + "/" + std::to_string(views) +
+                                                            " step " + std::to_string(i) + "/" + std::to_string(n));
     };
     const auto view_start = SteadyClock::now();
     const double diffusion_before = timed.seconds;
     ViewResult result = painter.paint_view(state, on_step);
     projection_s += result.projection.seconds;
-    if (job.save_view_images) save_view_images(job.run_dir, result, state.texture);
+    if (job.save_view_images)
+      save_view_images(job.run_dir, result, painter.color_target() == ColorTarget::atlas ? state.texture : Image{});
     coverage.record(painter, result.view_index);
     save_checkpoint(job.run_dir, Checkpoint{state, config.guide.seed, fingerprint});
     coverage.write(job.run_dir);
     recorder.view_done(v, seconds_since(view_start), timed.seconds - diffusion_before, result.projection.seconds,
                        result.skipped);
-    recorder.write(false, seconds_since(start), stages(), timed.seconds_by_part(), &state.texture);
+    if (painter.color_target() == ColorTarget::vertex) recorder.show_vertex_colors(state.texture);
+    recorder.write(false, seconds_since(start), stages(), timed.seconds_by_part(),
+                   painter.color_target() == ColorTarget::atlas ? &state.texture : nullptr);
     ++outcome.views_painted;
-    if (json) json->emit("view", static_cast<long>(state.next_view) * steps, view_event(job, result, views));
+    if (json)
+      json->emit("view", static_cast<long>(state.next_view) * steps,
+                 view_event(job, result, views, painter.color_target() == ColorTarget::atlas));
     progress.update(static_cast<long>(state.next_view) * steps,
                     "view " + std::to_string(state.next_view) + "/" + std::to_string(views) +
                         (result.skipped ? " (skipped: nothing to edit)" : ""));
@@ -196,13 +224,27 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
   if (outcome.complete) {
     std::vector<std::uint8_t> filled;
     const Image texture = painter.finished_texture(state, &filled);
-    // RUN/filled.png: the texels no view painted, coloured from the surface around them.
-    save_png((job.run_dir / "filled.png").string(), fill_mask_image(filled, texture.width, texture.height));
+    const bool vertex = painter.color_target() == ColorTarget::vertex;
+    if (vertex) {
+      // RUN/filled.ply: the vertices no view painted (white), coloured from the surface around them.
+      Mesh marks = prepared.mesh;
+      invert_transform(marks, prepared.transform);
+      marks.colors.assign(marks.positions.size(), Eigen::Vector3f::Zero());
+      for (std::size_t i = 0; i < marks.positions.size() && i < filled.size(); ++i)
+        if (filled[i]) marks.colors[i] = Eigen::Vector3f::Ones();
+      save_ply((job.run_dir / "filled.ply").string(), marks);
+    } else {
+      // RUN/filled.png: the texels no view painted, coloured from the surface around them.
+      save_png((job.run_dir / "filled.png").string(), fill_mask_image(filled, texture.width, texture.height));
+    }
     write_outputs(prepared, config, texture, job);
+    if (vertex) recorder.show_vertex_colors(texture);  // filled
     progress.finish();
     if (json)
       json->emit("done", total_steps,
-                 {{"texture", (job.run_dir / "texture.png").string()}, {"mesh", (job.run_dir / "mesh.obj").string()}});
+                 vertex ? nlohmann::json{{"texture", nullptr}, {"mesh", (job.run_dir / "mesh.ply").string()}}
+                        : nlohmann::json{{"texture", (job.run_dir / "texture.png").string()},
+                                         {"mesh", (job.run_dir / "mesh.obj").string()}});
   } else {
     if (json)
       json->emit("stopped", static_cast<long>(state.next_view) * steps,
@@ -215,7 +257,7 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
   outcome.seconds = seconds_since(start);
   outcome.seconds_by_stage = stages();
   recorder.write(outcome.complete, outcome.seconds, outcome.seconds_by_stage, timed.seconds_by_part(),
-                 outcome.complete ? nullptr : &state.texture);
+                 outcome.complete || painter.color_target() == ColorTarget::vertex ? nullptr : &state.texture);
   return outcome;
 }
 

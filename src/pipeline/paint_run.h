@@ -25,7 +25,11 @@ enum class UvPolicy {
   keep_or_unwrap,  // the mesh's own UVs, else a new atlas
   unwrap,          // always a new atlas
   require,         // the mesh must have UVs (editing: the texture belongs to them)
+  none,            // no atlas: vertex colours (`--colors vertex`); the mesh's UVs are kept if it has them
 };
+// What painting with `config` needs of the mesh's UVs: none for vertex colours, else the mesh's
+// own (or a new atlas when it has none, or when `unwrap`).
+UvPolicy paint_uv_policy(const MethodConfig& config, bool unwrap);
 PreparedMesh prepare_mesh(const std::string& path, const MeshLoadOptions& load, const MethodConfig& config,
                           UvPolicy uvs = UvPolicy::keep_or_unwrap);
 
@@ -61,7 +65,8 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
                            ViewGenerator& generator);
 
 // Turntable frames on white at polar 60, radius 1.5 (the reference's evaluation views).
+// `texture` is the atlas, or with ColorTarget::vertex the vertex colours (paint/vertex_colors.h).
 std::vector<Image> render_turntable(const Mesh& mesh, const Image& texture, const MethodConfig& config, int frames,
-                                    int size);
+                                    int size, ColorTarget colors = ColorTarget::atlas);
 
 }  // namespace texture

@@ -72,13 +72,20 @@ std::vector<std::uint8_t> painted_texels(const Image& texture, const TrimapConfi
 
 Painter::Painter(const Mesh& mesh, const MethodConfig& config, PaintMode mode, ViewGenerator& generator,
                  PainterOptions options)
-    : mesh_(mesh), config_(config), mode_(mode), generator_(generator), options_(std::move(options)),
+    : mesh_(mesh),
+      config_(config),
+      mode_(mode),
+      generator_(generator),
+      options_(std::move(options)),
+      colors_(parse_color_target(config.projection.target)),
       trimap_(config.trimap) {
   // METHOD.md s6: in editing everything that is not refine is keep. The reference's sentinel
   // test would also "generate" (and fill) any texel of the user's texture within L1 0.1 of the
   // sentinel magenta; a texel never matches L1 < 0.
   if (options_.trimap_mode != TrimapMode::generation) trimap_.sentinel_l1 = 0.f;
-  if (!mesh_.has_uvs()) fail("painting needs a mesh with UVs (unwrap it first)");
+  if (colors_ == ColorTarget::atlas && !mesh_.has_uvs()) fail("painting needs a mesh with UVs (unwrap it first)");
+  if (colors_ == ColorTarget::vertex && options_.trimap_mode == TrimapMode::scribble_edit)
+    fail("scribble editing paints an atlas: vertex colours are not supported");
   if (config_.camera.views.empty()) fail("the view list is empty");
 }
 
@@ -93,15 +100,31 @@ Image Painter::background_for(int size) const {
   return bg;
 }
 
+Image Painter::render_state(const RasterFrame& frame, const Image& colors, const Image* background, bool clamp,
+                            bool painted_only) const {
+  if (colors_ == ColorTarget::atlas) return render_from_frame(frame, colors, background, clamp);
+  if (!painted_only) return render_vertex_colors(frame, mesh_, colors, background, clamp);
+  const std::vector<std::uint8_t> painted = painted_texels(colors, trimap_);
+  return render_vertex_colors(frame, mesh_, colors, background, clamp, &painted, config_.trimap.default_color);
+}
+
 PaintState Painter::initial_state(const Image* initial_texture, const Image* reference_texture) const {
   const int n = config_.atlas.texture_size;
   PaintState s;
-  s.texture = Image(n, n, 3);
-  for (size_t i = 0; i < s.texture.data.size(); ++i) s.texture.data[i] = config_.trimap.default_color[i % 3];
-  s.meta = Image(n, n, 3, 0.f);
+  if (colors_ == ColorTarget::vertex) {
+    s.texture = vertex_color_image(mesh_.positions.size(), 3, config_.trimap.default_color);
+    s.meta = vertex_color_image(mesh_.positions.size(), 3, {0.f, 0.f, 0.f});
+  } else {
+    s.texture = Image(n, n, 3);
+    for (size_t i = 0; i < s.texture.data.size(); ++i) s.texture.data[i] = config_.trimap.default_color[i % 3];
+    s.meta = Image(n, n, 3, 0.f);
+  }
   if (initial_texture) {
-    if (initial_texture->width != n || initial_texture->height != n || initial_texture->channels != 3)
-      fail("the initial texture must be " + std::to_string(n) + "x" + std::to_string(n) + " RGB");
+    if (initial_texture->width != s.texture.width || initial_texture->height != s.texture.height ||
+        initial_texture->channels != 3)
+      fail(colors_ == ColorTarget::vertex
+               ? "the initial vertex colours must have one RGB colour per vertex"
+               : "the initial texture must be " + std::to_string(n) + "x" + std::to_string(n) + " RGB");
     s.texture = *initial_texture;
   }
   if (reference_texture) {
@@ -111,7 +134,8 @@ PaintState Painter::initial_state(const Image* initial_texture, const Image* ref
     // TexturedMeshModel: change_mask = |base - edited|.sum(channels) > 0.1 -> meta channel 1.
     for (size_t t = 0; t < static_cast<size_t>(n) * n; ++t) {
       float l1 = 0.f;
-      for (int c = 0; c < 3; ++c) l1 += std::fabs(reference_texture->data[t * 3 + c] - initial_texture->data[t * 3 + c]);
+      for (int c = 0; c < 3; ++c)
+        l1 += std::fabs(reference_texture->data[t * 3 + c] - initial_texture->data[t * 3 + c]);
       s.meta.data[t * 3 + 1] = l1 > config_.trimap.edit_change_l1 ? 1.f : 0.f;
       s.meta.data[t * 3 + 2] = s.meta.data[t * 3 + 1];  // pending until a view refines it (edit_tally.h)
     }
@@ -135,11 +159,12 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
   const RasterFrame& frame = frame_;
   require_object_in_frame(frame, "view " + std::to_string(v + 1));
   const Image background = background_for(size);
-  const Image rgb_raw = render_from_frame(frame, state.texture, &background, true);
-  const Image rgb = v > 0 ? render_from_frame(frame, with_unpainted_as_mean(state.texture, trimap_), &background, true) : rgb_raw;
+  const Image rgb_raw = render_state(frame, state.texture, &background, true, true);
+  const Image rgb =
+      v > 0 ? render_state(frame, with_unpainted_as_mean(state.texture, trimap_), &background, true) : rgb_raw;
   // The z cache comes from the same arithmetic as the projection's own render, so residuals
   // where the old cache wins are exactly zero (the reference's Adam relies on it).
-  const Image meta_render = render_from_frame(frame, state.meta, nullptr, false);
+  const Image meta_render = render_state(frame, state.meta, nullptr, false);
 
   // 2. Trimap.
   TrimapInputs inputs = trimap_inputs_from_render(frame, rgb_raw, meta_render);
@@ -178,7 +203,8 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
   input.blend_keep = mode_.blend_keep;
 
   // 4. Diffusion, 5. paste back and project into the atlas.
-  result.diffusion_output = generator_.generate(input, on_step ? on_step : [](int, int) {});
+  result.diffusion_output = generator_.generate(
+      input, on_step ? on_step : [](int, int) {});
   result.diffusion_input = input.rgb_crop;
   const Image rgb_output = paste_output(rgb, result.diffusion_output, box);
 
@@ -188,6 +214,7 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
   pb.target = rgb_output;
   pb.update_mask = trimap.update;
   pb.z_normals = inputs.z_normals;
+  pb.vertex_mesh = colors_ == ColorTarget::vertex ? &mesh_ : nullptr;
   Image z_cache = inputs.z_cache;
   ProjectionMask mask;
   result.projection = project_back(pb, z_cache, state.texture, state.meta, config_.projection, &mask);
@@ -201,6 +228,11 @@ ViewResult Painter::paint_view(PaintState& state, const std::function<void(int, 
 
 Image Painter::finished_texture(const PaintState& state, std::vector<std::uint8_t>* filled) const {
   Image out = state.texture;
+  if (colors_ == ColorTarget::vertex) {
+    std::vector<std::uint8_t> fill = fill_vertices_from_surface(mesh_, out, painted_texels(state.texture, trimap_));
+    if (filled) *filled = std::move(fill);
+    return out;
+  }
   finish_atlas(mesh_, out, painted_texels(state.texture, trimap_), config_.atlas.gutter, filled);
   return out;
 }

@@ -19,8 +19,8 @@ void add_image(SafetensorsWriter& w, const std::string& name, const Image& image
 
 Image read_image(const SafetensorsFile& f, const std::string& name, int channels) {
   const TensorView& t = f.get(name);
-  if (t.dtype != DType::F32 || t.shape.size() != 3 || t.shape[2] != channels || t.shape[0] <= 0 ||
-      t.shape[1] <= 0 || t.shape[0] > 65536 || t.shape[1] > 65536)
+  if (t.dtype != DType::F32 || t.shape.size() != 3 || t.shape[2] != channels || t.shape[0] <= 0 || t.shape[1] <= 0 ||
+      t.shape[0] > 65536 || t.shape[1] > 65536)
     fail_file(f.path(), "tensor '" + name + "' is not an F32 [H, W, " + std::to_string(channels) + "] image");
   Image image(static_cast<int>(t.shape[1]), static_cast<int>(t.shape[0]), channels);
   image.data = t.to_f32();
@@ -100,7 +100,7 @@ void save_view_images(const fs::path& run_dir, const ViewResult& view, const Ima
   save_png((dir / "output.png").string(), view.diffusion_output);
   save_png((dir / "mask.png").string(),
            grey_image(view.projection_weights.data, view.projection_weights.width, view.projection_weights.height));
-  save_png((dir / "atlas.png").string(), atlas_after);
+  if (!atlas_after.empty()) save_png((dir / "atlas.png").string(), atlas_after);  // none for vertex colours
 }
 
 }  // namespace texture

@@ -34,7 +34,7 @@ std::optional<Checkpoint> load_checkpoint(const std::filesystem::path& run_dir);
 
 // RUN_DIR/views/NN/ of the view at 0-based schedule position `view_index` (NN counts from 01).
 std::filesystem::path view_image_dir(const std::filesystem::path& run_dir, int view_index);
-// Writes views/NN/*.png for one painted view.
+// Writes views/NN/*.png for one painted view (atlas.png only when `atlas_after` is not empty).
 void save_view_images(const std::filesystem::path& run_dir, const ViewResult& view, const Image& atlas_after);
 
 }  // namespace texture

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "io/glb_export.h"
+#include "paint/vertex_colors.h"
 #include "report/run_report.h"
 
 namespace fs = std::filesystem;
@@ -31,6 +32,11 @@ void RunRecorder::view_done(int view_index, double seconds, double diffusion_s, 
   ++summary_.views_painted;
 }
 
+void RunRecorder::show_vertex_colors(const Image& colors) {
+  if (!coloured_) coloured_ = mesh_;
+  coloured_->colors = vertex_colors_of(colors, mesh_.positions.size());
+}
+
 void RunRecorder::write(bool complete, double seconds, const std::map<std::string, double>& seconds_by_stage,
                         const std::map<std::string, double>& diffusion_parts, const Image* atlas) {
   summary_.complete = complete;
@@ -39,7 +45,7 @@ void RunRecorder::write(bool complete, double seconds, const std::map<std::strin
   summary_.diffusion_parts = diffusion_parts;
   try {
     report::write_run_summary(run_dir_, summary_);
-    report::write_run_report(run_dir_, &mesh_, atlas);
+    report::write_run_report(run_dir_, coloured_ ? &*coloured_ : &mesh_, atlas);
   } catch (const std::exception& e) {
     if (!quiet_ && !warned_)
       std::fprintf(stderr,

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <map>
 #include <string>
 
@@ -23,6 +24,8 @@ class RunRecorder {
               const std::string& kind);
 
   void view_done(int view_index, double seconds, double diffusion_s, double projection_s, bool skipped);
+  // Vertex colours (`--colors vertex`, paint/vertex_colors.h layout): the page shows them on the mesh.
+  void show_vertex_colors(const Image& colors);
   // Writes summary.json and report.html; `atlas`: the current atlas (null: the
   // folder's).
   void write(bool complete, double seconds, const std::map<std::string, double>& seconds_by_stage,
@@ -31,6 +34,7 @@ class RunRecorder {
  private:
   std::filesystem::path run_dir_;
   const Mesh& mesh_;
+  std::optional<Mesh> coloured_;  // mesh_ with the vertex colours, when painting them
   bool quiet_;
   bool warned_ = false;
   report::RunSummary summary_;

@@ -12,7 +12,8 @@ namespace texture::report {
 
 nlohmann::json mesh_payload(const Mesh& mesh, MeshPayloadStats* stats) {
   const bool has_uvs = mesh.has_uvs();
-  std::vector<float> positions, uvs;
+  std::vector<float> positions, uvs, colors;
+  const bool has_colors = mesh.has_colors();
   std::vector<std::uint32_t> indices;
   std::unordered_map<std::uint64_t, std::uint32_t> corner_vertex;  // (position, uv) -> vertex
   auto vertex = [&](int p, int t) {
@@ -22,6 +23,8 @@ nlohmann::json mesh_payload(const Mesh& mesh, MeshPayloadStats* stats) {
       for (int k = 0; k < 3; ++k) positions.push_back(mesh.positions[p][k]);
       uvs.push_back(has_uvs ? mesh.uvs[t][0] : 0.f);
       uvs.push_back(has_uvs ? mesh.uvs[t][1] : 0.f);
+      if (has_colors)
+        for (int k = 0; k < 3; ++k) colors.push_back(mesh.colors[p][k]);
     }
     return it->second;
   };
@@ -64,9 +67,11 @@ nlohmann::json mesh_payload(const Mesh& mesh, MeshPayloadStats* stats) {
         seams.push_back(e.verts.second);
       }
   if (stats) *stats = {positions.size() / 3, indices.size() / 3, seams.size() / 2};
-  return {{"positions", base64(positions)},       {"uvs", base64(uvs)},
-          {"indices", base64(indices)},           {"seams", base64(seams)},
-          {"vertex_count", positions.size() / 3}, {"triangle_count", indices.size() / 3}};
+  nlohmann::json payload = {{"positions", base64(positions)},       {"uvs", base64(uvs)},
+                            {"indices", base64(indices)},           {"seams", base64(seams)},
+                            {"vertex_count", positions.size() / 3}, {"triangle_count", indices.size() / 3}};
+  if (has_colors) payload["colors"] = base64(colors);  // sRGB values, as the texture's
+  return payload;
 }
 
 }  // namespace texture::report

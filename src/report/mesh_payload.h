@@ -2,7 +2,7 @@
 // per distinct (position, UV) corner, little-endian Float32 positions / UVs and
 // Uint32 triangle indices, base64 in JSON; plus the UV seams (edges whose two
 // faces disagree on the UVs, and UV boundary edges) as Uint32 index pairs into
-// the same vertices.
+// the same vertices. A mesh with vertex colours adds them (Float32 RGB per vertex).
 #pragma once
 
 #include <nlohmann/json.hpp>

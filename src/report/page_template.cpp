@@ -125,7 +125,7 @@ const char* page_script() {
   }
   // A mesh with no texture opens lit, in a clay colour: white and unlit on a white page it
   // would show nothing (issue 28). &unlit turns that off.
-  var bare = !!D.mesh && !D.texture;
+  var bare = !!D.mesh && !D.texture && !D.mesh.colors;
   var renderer, scene, camera, controls, mesh, wire, seams, markers, lit = 'lit' in hash || (bare && !('unlit' in hash));
   var unlitMat, litMat;
   function render() { if (renderer) renderer.render(scene, camera); }
@@ -171,12 +171,15 @@ const char* page_script() {
     g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(bytes(D.mesh.positions)), 3));
     g.setAttribute('uv', new THREE.BufferAttribute(new Float32Array(bytes(D.mesh.uvs)), 2));
     g.setIndex(new THREE.BufferAttribute(new Uint32Array(bytes(D.mesh.indices)), 1));
+    // Vertex colours (`--colors vertex`) multiply the white base colour.
+    var vc = !!D.mesh.colors;
+    if (vc) g.setAttribute('color', new THREE.BufferAttribute(new Float32Array(bytes(D.mesh.colors)), 3));
     g.computeVertexNormals();
     // Colour management off: r111 passes texels through (LinearEncoding in and out), so the
     // unlit view shows the atlas values as `texture render` samples them.
     var base = bare ? 0xb08d6a : 0xffffff;
-    unlitMat = new THREE.MeshBasicMaterial({color: base, side: THREE.DoubleSide});
-    litMat = new THREE.MeshStandardMaterial({color: base, side: THREE.DoubleSide, roughness: 0.8, metalness: 0});
+    unlitMat = new THREE.MeshBasicMaterial({color: base, side: THREE.DoubleSide, vertexColors: vc ? (THREE.VertexColors || true) : false});
+    litMat = new THREE.MeshStandardMaterial({color: base, side: THREE.DoubleSide, roughness: 0.8, metalness: 0, vertexColors: vc ? (THREE.VertexColors || true) : false});
     mesh = new THREE.Mesh(g, lit ? litMat : unlitMat);
     scene.add(mesh);
     scene.add(new THREE.AmbientLight(0xffffff, 0.45));

@@ -208,7 +208,9 @@ std::size_t write_run_report(const fs::path& run_dir, const Mesh* mesh_in, const
   }
 
   json data;
-  const bool finished = fs::is_regular_file(run_dir / "texture.png", ec);
+  // texture.png, or mesh.ply for vertex colours (`--colors vertex`)
+  const bool finished =
+      fs::is_regular_file(run_dir / "texture.png", ec) || fs::is_regular_file(run_dir / "mesh.ply", ec);
   const json* kind_json = first_key(summary, {"kind"});
   const std::string kind = kind_json && kind_json->is_string() ? kind_json->get<std::string>() : "paint";
   data["title"] =
@@ -274,7 +276,7 @@ std::size_t write_run_report(const fs::path& run_dir, const Mesh* mesh_in, const
   }
   if (texture_in)
     data["texture"] = png_data_uri(*texture_in);
-  else if (finished)
+  else if (fs::is_regular_file(run_dir / "texture.png", ec))
     data["texture"] = file_data_uri(run_dir / "texture.png", "image/png");
   else if (!latest_atlas.empty())
     data["texture"] = file_data_uri(latest_atlas, "image/png");

@@ -1,0 +1,54 @@
+// Painting onto the mesh's vertices instead of an atlas (`--colors vertex`, issue 28; the paper:
+// "projects it back to the mesh vertices or atlas"). A pixel of a view shows its face's three
+// vertex colours mixed by its barycentric weights, so -- as with the atlas's bilinear taps -- the
+// render is linear in the unknowns and the projection is the same weighted least-squares fit
+// (paint/projection.h). No UVs are needed: the natural output for dense scans.
+//
+// The colours live in an Image so that the painting state, its checkpoints and its image tools
+// stay those of the atlas: vertex i is texel i in row-major order of a near-square image (the
+// rest of the image is never read). The meta-texture (best z-normal so far, edit marks) is an
+// image of the same layout.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "geometry/mesh.h"
+#include "image/image.h"
+#include "render/raster_frame.h"
+
+namespace texture {
+
+// What painting writes into: the atlas (the paper's default) or the vertices.
+enum class ColorTarget { atlas, vertex };
+ColorTarget parse_color_target(const std::string& name);  // "atlas" | "vertex"
+const char* color_target_name(ColorTarget target);
+
+// An image with one texel per vertex, every texel `fill`: width ceil(sqrt(n)), enough rows.
+Image vertex_color_image(std::size_t vertices, int channels, const std::array<float, 3>& fill);
+// Error unless `colors` has room for the mesh's vertices (a checkpoint of another mesh).
+void require_vertex_image(const Image& colors, const Mesh& mesh, const char* what);
+
+// The render of vertex colours on a fixed frame: each object pixel mixes its face's corner
+// values by the barycentric weights; `background` (same size; nullptr = black) elsewhere;
+// clamped to [0, 1] when `clamp`. With `unpainted` (one flag per vertex), a pixel whose
+// barycentric weight on painted corners is below one half shows `unpainted_color`, and the
+// others mix only their painted corners -- so the trimap sees a face's unpainted part as
+// unpainted instead of a blend with the sentinel colour.
+Image render_vertex_colors(const RasterFrame& frame, const Mesh& mesh, const Image& colors, const Image* background,
+                           bool clamp, const std::vector<std::uint8_t>* painted = nullptr,
+                           const std::array<float, 3>& unpainted_color = {0.f, 0.f, 0.f});
+
+// Vertices no view painted (`painted` 0) take the harmonic interpolation of the painted ones
+// around them over the mesh's edges (breadth-first start from the painted border, then Jacobi
+// sweeps), so a hole continues its border's colours. Returns one flag per vertex, 1 where the
+// fill wrote a colour; vertices of components with no painted vertex keep their colour.
+std::vector<std::uint8_t> fill_vertices_from_surface(const Mesh& mesh, Image& colors,
+                                                     const std::vector<std::uint8_t>& painted);
+
+// The colours as the mesh's per-vertex RGB (for the exports).
+std::vector<Eigen::Vector3f> vertex_colors_of(const Image& colors, std::size_t vertices);
+
+}  // namespace texture

@@ -9,7 +9,7 @@
 // mark (/proc/self/clear_refs), so a number belongs to its stage (it includes
 // what the process already holds: the mesh).
 //   ./build/bench/dense_bench [--levels 0,1,2,3] [--stages
-//   load,unwrap,export,view,fill] [--keep DIR]
+//   load,unwrap,export,view,vertex,fill] [--keep DIR]
 //                             [--mesh NAME]
 // --keep DIR keeps the generated files there (for timing the CLI on them,
 // docs/PERFORMANCE.md). Not a Google Benchmark: each stage runs once, the sizes
@@ -44,6 +44,7 @@
 #include "paint/surface_fill.h"
 #include "paint/texel_taps.h"
 #include "paint/trimap.h"
+#include "paint/vertex_colors.h"
 #include "render/camera.h"
 #include "render/rasterizer.h"
 
@@ -165,6 +166,73 @@ std::string fmt(const char* f, double a, double b = 0, double c = 0, double d = 
   return buf;
 }
 
+// The same painting view's geometric half with the vertices as the unknowns (`--colors vertex`,
+// issue 28): render of the vertex colours, trimap, the direct fit onto the vertices; then the
+// PSNR of the fitted colours' render against the view where m_s > 0, and the fill of the
+// vertices the view did not paint (most of them).
+void vertex_view(const Mesh& mesh, const MethodConfig& cfg, const Camera& camera, const Image& target) {
+  const auto& dc = cfg.trimap.default_color;
+  Image colors = vertex_color_image(mesh.positions.size(), 3, dc);
+  Image meta = vertex_color_image(mesh.positions.size(), 3, {0.f, 0.f, 0.f});
+  std::vector<std::uint8_t> painted(mesh.positions.size(), 0);
+  for (const std::string pass : {"vertex view (cold)", "vertex view (warm)"}) {
+    RasterFrame frame;
+    Image rgb_raw, z_cache;
+    TrimapInputs ti;
+    Trimap trimap;
+    ProjectionMask mask;
+    ProjectionResult r;
+    reset_peak_rss();
+    const auto view_start = SteadyClock::now();
+    const double view_cpu0 = cpu_seconds();
+    timed((pass + " render").c_str(), [&] {
+      rasterize_into(mesh, camera, frame);
+      rgb_raw = render_vertex_colors(frame, mesh, colors, &target, true, &painted, dc);
+      z_cache = render_vertex_colors(frame, mesh, meta, nullptr, false);
+      return fmt("%.0f^2", frame.width);
+    });
+    timed((pass + " trimap").c_str(), [&] {
+      ti = trimap_inputs_from_render(frame, rgb_raw, z_cache);
+      trimap = calculate_trimap(ti, TrimapMode::generation, cfg.trimap);
+      return std::string();
+    });
+    timed((pass + " projection").c_str(), [&] {
+      ProjectBackInputs pb;
+      pb.frame = &frame;
+      pb.background = target;
+      pb.target = target;
+      pb.update_mask = trimap.update;
+      pb.z_normals = ti.z_normals;
+      pb.vertex_mesh = &mesh;
+      r = project_back(pb, z_cache, colors, meta, cfg.projection, &mask);
+      return fmt("direct onto %.0f vertices, %.0f + %.0f CG iterations", mesh.positions.size(), r.iterations_rgb,
+                 r.iterations_meta);
+    });
+    std::printf("  %-20s %8.3f s wall %8.3f s cpu  peak %6.0f MiB\n", (pass + " total").c_str(),
+                seconds_since(view_start), cpu_seconds() - view_cpu0, peak_rss_mib());
+    double sum = 0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < frame.pixels(); ++i) {
+      if (!(mask.weights.data[i] > 0.f) || !frame.mask[i]) continue;
+      for (int c = 0; c < 3; ++c) {
+        const double d = r.rgb_render.data[3 * i + c] - target.data[3 * i + c];
+        sum += d * d;
+      }
+      n += 3;
+      for (int k = 0; k < 3; ++k) painted[static_cast<std::size_t>(mesh.faces[frame.face_id[i]][k])] = 1;
+    }
+    std::printf("  %-20s %8.1f dB PSNR of the fitted colours' render where m_s > 0 (%.0f pixels)\n",
+                (pass + " fit").c_str(), n ? 10 * std::log10(1.0 / (sum / static_cast<double>(n))) : 0.0, n / 3.0);
+  }
+  const auto fill_start = SteadyClock::now();
+  const double fill_cpu0 = cpu_seconds();
+  const std::vector<std::uint8_t> filled = fill_vertices_from_surface(mesh, colors, painted);
+  std::size_t count = 0;
+  for (const auto f : filled) count += f;
+  std::printf("  %-20s %8.3f s wall %8.3f s cpu  %zu of %zu vertices filled\n", "vertex fill",
+              seconds_since(fill_start), cpu_seconds() - fill_cpu0, count, mesh.positions.size());
+}
+
 // One size, in the child process.
 // `stages` picks what runs (a profiler wants one stage alone): "load",
 // "unwrap", "export", "view"; export and view need unwrap. The meshes are
@@ -261,6 +329,7 @@ void run_level(const std::string& source, int level, const fs::path& dir, const 
     std::printf("  %-20s %8.3f s wall %8.3f s cpu  peak %6.0f MiB\n", (pass + " total").c_str(),
                 seconds_since(view_start), cpu_seconds() - view_cpu0, peak_rss_mib());
   }
+  if (want("vertex")) vertex_view(mesh, cfg, camera, target);
   if (!want("fill")) return;
   // The atlas finishing after that one view (issue 28): everything the view did not paint --
   // more than half the surface -- is filled from the surface around it, then padded.

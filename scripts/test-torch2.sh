@@ -22,17 +22,19 @@ timed install "$here/scripts/install-torch2.sh"
 timed build "$here/scripts/build-torch2.sh" "$@"
 
 # A CUDA wheel: the TEXTURE_WITH_CUDA code must be in texture-nn, resolved against libc10_cuda.
+# (Counts, not `grep -q`: under pipefail, grep -q's early exit fails the pipeline with SIGPIPE.)
 if [ -n "$("${PYTHON:-python3}" -c 'import torch; print(torch.version.cuda or "")')" ]; then
-  if ! nm -C --undefined-only "$build/texture-nn" | grep -q 'c10::cuda::'; then
+  cuda_symbols="$(nm -C --undefined-only "$build/texture-nn" | grep -c 'c10::cuda::' || true)"
+  if [ "$cuda_symbols" -eq 0 ]; then
     echo "test-torch2: error: $build/texture-nn has no c10::cuda references: the CUDA paths were not compiled" >&2
     exit 1
   fi
-  echo "test-torch2: CUDA paths compiled and linked ($(nm -C --undefined-only "$build/texture-nn" | grep -c 'c10::cuda::') c10::cuda symbols)"
+  echo "test-torch2: CUDA paths compiled and linked ($cuda_symbols c10::cuda symbols)"
 fi
 
 labels=()
 for exe in "$build"/tests/texture_*_tests; do
-  if readelf -d "$exe" | grep -q 'NEEDED.*\[libtorch'; then
+  if [ "$(readelf -d "$exe" | grep -c 'NEEDED.*\[libtorch' || true)" -gt 0 ]; then
     name="$(basename "$exe")"
     name="${name#texture_}"
     labels+=("${name%_tests}")

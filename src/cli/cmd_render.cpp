@@ -47,7 +47,8 @@ std::array<float, 3> parse_colour(const std::string& text) {
 }
 
 // The texture to sample: --texture (an atlas: square, power of two), else the mesh's own
-// single diffuse texture, else the unpainted sentinel colour.
+// single diffuse texture, else the unpainted sentinel colour. (A mesh with vertex colours and no
+// texture renders those instead.)
 Image colour_texture(const RenderArgs& args, const Mesh& mesh, const MethodConfig& config) {
   if (!args.texture.empty()) {
     Image t = load_image_rgb(args.texture);
@@ -78,15 +79,24 @@ void run_render(const RenderArgs& args) {
   options.allow_external_files = args.allow_external_files;
   options.load_textures = args.what == "color" && args.texture.empty();
   Mesh mesh = load_mesh(args.mesh, options);
-  if (args.what == "color" && !mesh.has_uvs())
-    fail(args.mesh + ": the mesh has no UVs, so it has no colour to render (unwrap it first)");
+  // A mesh with vertex colours and no texture (`paint --colors vertex`'s mesh.ply) shows them.
+  const bool vertex_colors = args.what == "color" && args.texture.empty() && mesh.has_colors() && !mesh.has_texture();
+  if (args.what == "color" && !vertex_colors && !mesh.has_uvs())
+    fail(args.mesh + ": the mesh has no UVs or vertex colours, so it has no colour to render (unwrap it first)");
   normalize_mesh(mesh, config.geometry.normalize_scale, config.geometry.normalize_y_shift);
 
   const RasterFrame frame = rasterize(mesh, orbit_camera(view, config.camera, size));
   require_object_in_frame(frame, args.mesh + ": view " + args.view);
 
   Image out;
-  if (args.what == "color") {
+  if (vertex_colors) {
+    Image colors(static_cast<int>(mesh.positions.size()), 1, 3);
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i)
+      for (int c = 0; c < 3; ++c) colors.data[i * 3 + c] = mesh.colors[i][c];
+    Image back(size, size, 3);
+    for (std::size_t i = 0; i < back.data.size(); ++i) back.data[i] = background[i % 3];
+    out = render_vertex_colors(frame, mesh, colors, &back, true);
+  } else if (args.what == "color") {
     out = render_color(frame, colour_texture(args, mesh, config), background.data());
   } else {
     out = frame_channel_image(frame, args.what == "depth"    ? FrameChannel::depth
@@ -108,8 +118,9 @@ void setup_render(CLI::App& app) {
                   "color (texture), depth (the reference's normalised depth), normal (clamped face-normal z), "
                   "mask")
       ->check(CLI::IsMember({"color", "depth", "normal", "mask"}));
-  cmd->add_option("--texture", args->texture, "Atlas PNG/JPEG to sample (square, power of two); default: the "
-                                              "mesh's own texture, else the unpainted colour");
+  cmd->add_option("--texture", args->texture,
+                  "Atlas PNG/JPEG to sample (square, power of two); default: the "
+                  "mesh's own texture, else the unpainted colour");
   cmd->add_option("--size", args->size, "Image side in pixels (default: camera.render_size, 1200)")
       ->check(CLI::Range(1, 16384));
   add_allow_external_files(*cmd, args->allow_external_files);

@@ -30,44 +30,6 @@ void require_vertex_image(const Image& colors, const Mesh& mesh, const char* wha
          " vertex colours, the mesh has " + std::to_string(mesh.positions.size()) + " vertices");
 }
 
-Image render_vertex_colors(const RasterFrame& frame, const Mesh& mesh, const Image& colors, const Image* background,
-                           bool clamp, const std::vector<std::uint8_t>* painted,
-                           const std::array<float, 3>& unpainted_color) {
-  require_vertex_image(colors, mesh, "the vertex colours");
-  const int channels = colors.channels;
-  Image out(frame.width, frame.height, channels, 0.f);
-  for (std::size_t i = 0; i < frame.pixels(); ++i) {
-    float* o = &out.data[i * channels];
-    const std::int32_t f = frame.face_id[i];
-    if (f < 0 || !frame.mask[i]) {
-      if (background)
-        for (int c = 0; c < channels; ++c) o[c] = background->data[i * background->channels + c];
-      continue;
-    }
-    const Eigen::Vector3i& face = mesh.faces[static_cast<std::size_t>(f)];
-    float weight[3];
-    float total = 0.f;
-    for (int k = 0; k < 3; ++k) {
-      weight[k] = frame.barycentric[3 * i + k];
-      if (painted && !(*painted)[static_cast<std::size_t>(face[k])]) weight[k] = 0.f;
-      total += weight[k];
-    }
-    if (painted) {
-      if (total < 0.5f) {
-        for (int c = 0; c < channels; ++c) o[c] = unpainted_color[c % 3];
-        continue;
-      }
-      for (float& w : weight) w /= total;
-    }
-    for (int c = 0; c < channels; ++c) {
-      float v = 0.f;
-      for (int k = 0; k < 3; ++k) v += weight[k] * colors.data[static_cast<std::size_t>(face[k]) * channels + c];
-      o[c] = clamp ? std::clamp(v, 0.f, 1.f) : v;
-    }
-  }
-  return out;
-}
-
 std::vector<std::uint8_t> fill_vertices_from_surface(const Mesh& mesh, Image& colors,
                                                      const std::vector<std::uint8_t>& painted) {
   const std::size_t n = mesh.positions.size();

@@ -18,6 +18,7 @@
 #include "geometry/mesh.h"
 #include "image/image.h"
 #include "render/raster_frame.h"
+#include "render/texture_sampling.h"
 
 namespace texture {
 
@@ -31,15 +32,7 @@ Image vertex_color_image(std::size_t vertices, int channels, const std::array<fl
 // Error unless `colors` has room for the mesh's vertices (a checkpoint of another mesh).
 void require_vertex_image(const Image& colors, const Mesh& mesh, const char* what);
 
-// The render of vertex colours on a fixed frame: each object pixel mixes its face's corner
-// values by the barycentric weights; `background` (same size; nullptr = black) elsewhere;
-// clamped to [0, 1] when `clamp`. With `unpainted` (one flag per vertex), a pixel whose
-// barycentric weight on painted corners is below one half shows `unpainted_color`, and the
-// others mix only their painted corners -- so the trimap sees a face's unpainted part as
-// unpainted instead of a blend with the sentinel colour.
-Image render_vertex_colors(const RasterFrame& frame, const Mesh& mesh, const Image& colors, const Image* background,
-                           bool clamp, const std::vector<std::uint8_t>* painted = nullptr,
-                           const std::array<float, 3>& unpainted_color = {0.f, 0.f, 0.f});
+// render_vertex_colors (render/texture_sampling.h) draws them on a frame.
 
 // Vertices no view painted (`painted` 0) take the harmonic interpolation of the painted ones
 // around them over the mesh's edges (breadth-first start from the painted border, then Jacobi

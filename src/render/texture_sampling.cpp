@@ -60,7 +60,8 @@ void check_texture(const Image& texture) {
 Image render_color(const RasterFrame& frame, const Image& texture, const float background[3]) {
   check_frame(frame);
   check_texture(texture);
-  if (texture.channels < 3) fail("render: the texture needs 3 colour channels, it has " + std::to_string(texture.channels));
+  if (texture.channels < 3)
+    fail("render: the texture needs 3 colour channels, it has " + std::to_string(texture.channels));
   Image out(frame.width, frame.height, 3);
   const int tasks = (frame.height + kRowsPerTask - 1) / kRowsPerTask;
   render_detail::parallel_for(tasks, 0, [&](int t) {
@@ -116,6 +117,46 @@ Image frame_channel_image(const RasterFrame& frame, FrameChannel channel) {
       case FrameChannel::depth: out.data[i] = frame.depth[i]; break;
       case FrameChannel::normal: out.data[i] = frame.mask[i] ? std::clamp(frame.normal_z[i], 0.f, 1.f) : 0.f; break;
       case FrameChannel::mask: out.data[i] = frame.mask[i] ? 1.f : 0.f; break;
+    }
+  }
+  return out;
+}
+
+Image render_vertex_colors(const RasterFrame& frame, const Mesh& mesh, const Image& colors, const Image* background,
+                           bool clamp, const std::vector<std::uint8_t>* painted,
+                           const std::array<float, 3>& unpainted_color) {
+  if (static_cast<std::size_t>(colors.width) * colors.height < mesh.positions.size())
+    fail("vertex colours: " + std::to_string(static_cast<std::size_t>(colors.width) * colors.height) +
+         " colours for a mesh of " + std::to_string(mesh.positions.size()) + " vertices");
+  const int channels = colors.channels;
+  Image out(frame.width, frame.height, channels, 0.f);
+  for (std::size_t i = 0; i < frame.pixels(); ++i) {
+    float* o = &out.data[i * channels];
+    const std::int32_t f = frame.face_id[i];
+    if (f < 0 || !frame.mask[i]) {
+      if (background)
+        for (int c = 0; c < channels; ++c) o[c] = background->data[i * background->channels + c];
+      continue;
+    }
+    const Eigen::Vector3i& face = mesh.faces[static_cast<std::size_t>(f)];
+    float weight[3];
+    float total = 0.f;
+    for (int k = 0; k < 3; ++k) {
+      weight[k] = frame.barycentric[3 * i + k];
+      if (painted && !(*painted)[static_cast<std::size_t>(face[k])]) weight[k] = 0.f;
+      total += weight[k];
+    }
+    if (painted) {
+      if (total < 0.5f) {
+        for (int c = 0; c < channels; ++c) o[c] = unpainted_color[c % 3];
+        continue;
+      }
+      for (float& w : weight) w /= total;
+    }
+    for (int c = 0; c < channels; ++c) {
+      float v = 0.f;
+      for (int k = 0; k < 3; ++k) v += weight[k] * colors.data[static_cast<std::size_t>(face[k]) * channels + c];
+      o[c] = clamp ? std::clamp(v, 0.f, 1.f) : v;
     }
   }
   return out;

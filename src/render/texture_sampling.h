@@ -5,8 +5,12 @@
 // clamped to [0, W - 1] x [0, H - 1], then bilinear between the four neighbours.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <string>
+#include <vector>
 
+#include "geometry/mesh.h"
 #include "image/image.h"
 #include "render/raster_frame.h"
 
@@ -29,6 +33,17 @@ Image render_texture_values(const RasterFrame& frame, const Image& texture);
 // camera-space normal's z clamped to [0, 1] (0 background), mask 1 on the object.
 enum class FrameChannel { depth, normal, mask };
 Image frame_channel_image(const RasterFrame& frame, FrameChannel channel);
+
+// Vertex colours on a fixed frame (`--colors vertex`; `colors` holds vertex i at texel i, as
+// paint/vertex_colors.h lays them out): each object pixel mixes its face's corner
+// values by the barycentric weights; `background` (same size; nullptr = black) elsewhere;
+// clamped to [0, 1] when `clamp`. With `unpainted` (one flag per vertex), a pixel whose
+// barycentric weight on painted corners is below one half shows `unpainted_color`, and the
+// others mix only their painted corners -- so the trimap sees a face's unpainted part as
+// unpainted instead of a blend with the sentinel colour.
+Image render_vertex_colors(const RasterFrame& frame, const Mesh& mesh, const Image& colors, const Image* background,
+                           bool clamp, const std::vector<std::uint8_t>* painted = nullptr,
+                           const std::array<float, 3>& unpainted_color = {0.f, 0.f, 0.f});
 
 // Throws Error("WHAT: ...") unless the texture is square with a power-of-two side (what the
 // atlas, its mip-maps and the reference's texture_resolution expect).

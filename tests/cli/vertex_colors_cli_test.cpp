@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "image/image_io.h"
 #include "io/mesh_io.h"
 #include "paint_cli_fixtures.h"
 
@@ -56,6 +57,18 @@ TEST(VertexColorsCli, PaintWritesColouredPlyAndGlbAndResumes) {
   } else if (test::running_in_ci()) {
     ADD_FAILURE() << "node or gltf-validator is missing, and CI=true requires it";
   }
+  // `texture render` shows a vertex-coloured mesh's colours (it has no texture or UVs to sample).
+  r = test::run_cli("render " + shell_quote((run / "mesh.ply").string()) + " --view 0,60,1.5 --size 96 -o " +
+                    shell_quote((dir / "render.png").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Image shown = load_image_rgb((dir / "render.png").string());
+  double shown_lo = 1, shown_hi = 0;
+  for (int y = 0; y < shown.height; ++y)
+    for (int x = 0; x < shown.width; ++x)
+      if (shown.at(x, y, 0) < 0.99f || shown.at(x, y, 1) < 0.99f)  // not the white background
+        shown_lo = std::min<double>(shown_lo, shown.at(x, y, 1)),
+        shown_hi = std::max<double>(shown_hi, shown.at(x, y, 1));
+  EXPECT_GT(shown_hi - shown_lo, 0.1);
   // The report's viewer gets the colours (three.js vertexColors).
   EXPECT_NE(test::read_text(run / "report.html").find("\"colors\""), std::string::npos);
 

@@ -417,7 +417,7 @@ namespace {
 // The reference's loss from the two renders of a validated problem.
 ProjectionLoss loss_from_renders(const ProjectionProblem& p, const Image& rgb, const Image& meta) {
   const RasterFrame& f = *p.frame;
-  double rgb_sum = 0, meta_sum = 0;
+  double rgb_sum = 0, meta_sum = 0, plain_sum = 0;
   std::size_t rgb_n = 0, meta_n = 0;
   for (std::size_t i = 0; i < f.pixels(); ++i) {
     const double w = p.weights.data[i * p.weights.channels];
@@ -425,6 +425,7 @@ ProjectionLoss loss_from_renders(const ProjectionProblem& p, const Image& rgb, c
       for (int c = 0; c < 3; ++c) {
         const double d = static_cast<double>(rgb.data[3 * i + c]) - p.target.data[3 * i + c];
         rgb_sum += d * d * w;
+        plain_sum += d * d;
       }
       rgb_n += 3;
     }
@@ -437,6 +438,7 @@ ProjectionLoss loss_from_renders(const ProjectionProblem& p, const Image& rgb, c
   ProjectionLoss loss;
   loss.rgb = rgb_n ? rgb_sum / rgb_n : std::numeric_limits<double>::quiet_NaN();
   loss.meta = meta_n ? meta_sum / meta_n : std::numeric_limits<double>::quiet_NaN();
+  if (rgb_n) loss.fit_psnr_db = 10 * std::log10(1.0 / std::max(plain_sum / rgb_n, 1e-20));
   return loss;
 }
 

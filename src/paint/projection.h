@@ -54,6 +54,9 @@ void validate_problem(const ProjectionProblem& p, const Image& texture, const Im
 
 struct ProjectionLoss {
   double rgb = 0, meta = 0;
+  // How closely the fitted colours render the view where it was used (w > 0), unweighted:
+  // 10 log10(1 / mean squared error) over those pixels' channels; 0 when none.
+  double fit_psnr_db = 0;
   double total() const { return rgb + meta; }
 };
 // NaN rgb term for an empty weight mask (the reference's mean of an empty tensor).

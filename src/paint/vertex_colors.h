@@ -35,9 +35,10 @@ void require_vertex_image(const Image& colors, const Mesh& mesh, const char* wha
 // render_vertex_colors (render/texture_sampling.h) draws them on a frame.
 
 // Vertices no view painted (`painted` 0) take the harmonic interpolation of the painted ones
-// around them over the mesh's edges (breadth-first start from the painted border, then Jacobi
-// sweeps), so a hole continues its border's colours. Returns one flag per vertex, 1 where the
-// fill wrote a colour; vertices of components with no painted vertex keep their colour.
+// around them over the mesh's edges (each the mean of its neighbours, painted ones fixed), so a
+// hole continues its border's colours. Solved coarse to fine over clusters of vertices (a grid
+// over their positions, 2x coarser per level), the sweeps on all cores. Returns one flag per
+// vertex, 1 where the fill wrote a colour; vertices with no path to a painted one keep theirs.
 std::vector<std::uint8_t> fill_vertices_from_surface(const Mesh& mesh, Image& colors,
                                                      const std::vector<std::uint8_t>& painted);
 

@@ -207,7 +207,7 @@ PaintOutcome run_paint_job(const PreparedMesh& prepared, const MethodConfig& con
     save_checkpoint(job.run_dir, Checkpoint{state, config.guide.seed, fingerprint});
     coverage.write(job.run_dir);
     recorder.view_done(v, seconds_since(view_start), timed.seconds - diffusion_before, result.projection.seconds,
-                       result.skipped);
+                       result.projection.loss.fit_psnr_db, result.skipped);
     if (painter.color_target() == ColorTarget::vertex) recorder.show_vertex_colors(state.texture);
     recorder.write(false, seconds_since(start), stages(), timed.seconds_by_part(),
                    painter.color_target() == ColorTarget::atlas ? &state.texture : nullptr);

@@ -27,8 +27,9 @@ RunRecorder::RunRecorder(const fs::path& run_dir, const Mesh& mesh, int first_vi
   }
 }
 
-void RunRecorder::view_done(int view_index, double seconds, double diffusion_s, double projection_s, bool skipped) {
-  summary_.views.push_back({view_index + 1, seconds, diffusion_s, projection_s, skipped});
+void RunRecorder::view_done(int view_index, double seconds, double diffusion_s, double projection_s, double fit_psnr_db,
+                            bool skipped) {
+  summary_.views.push_back({view_index + 1, seconds, diffusion_s, projection_s, fit_psnr_db, skipped});
   ++summary_.views_painted;
 }
 

@@ -23,7 +23,8 @@ class RunRecorder {
   RunRecorder(const std::filesystem::path& run_dir, const Mesh& mesh, int first_view, bool quiet,
               const std::string& kind);
 
-  void view_done(int view_index, double seconds, double diffusion_s, double projection_s, bool skipped);
+  void view_done(int view_index, double seconds, double diffusion_s, double projection_s, double fit_psnr_db,
+                 bool skipped);
   // Vertex colours (`--colors vertex`, paint/vertex_colors.h layout): the page shows them on the mesh.
   void show_vertex_colors(const Image& colors);
   // Writes summary.json and report.html; `atlas`: the current atlas (null: the

@@ -4,10 +4,10 @@
 
 namespace texture {
 
-nlohmann::json coverage_json(const ViewPlanner &planner) {
+nlohmann::json coverage_json(const ViewPlanner& planner) {
   nlohmann::json views = nlohmann::json::array();
   int extra = 0;
-  for (const CoverageStep &s : planner.steps()) {
+  for (const CoverageStep& s : planner.steps()) {
     extra += s.extra;
     nlohmann::json v = {{"index", s.index},
                         {"azimuth_deg", s.view.azimuth_deg},
@@ -53,23 +53,28 @@ nlohmann::json coverage_json(const ViewPlanner &planner) {
   return j;
 }
 
-std::string coverage_summary(const ViewPlanner &planner) {
+std::string coverage_summary(const ViewPlanner& planner) {
   int extra = 0;
-  for (const CoverageStep &s : planner.steps()) extra += s.extra;
-  char text[256];
+  for (const CoverageStep& s : planner.steps()) extra += s.extra;
+  // What the views saw comes first, as a share of the whole surface: a newcomer reads "unseen
+  // 32%" of a vase as a failure, when it is the inside that only its mouth shows.
+  const double enclosed = planner.enclosed_fraction();
+  const double seen = (1.0 - enclosed) * (1.0 - planner.unseen_fraction());
+  char text[512];
   std::snprintf(text, sizeof text,
-                "coverage: unseen %.2f%%, grazing %.2f%% of the visible surface after "
-                "%zu view(s) (%d extra)",
-                100.0 * planner.unseen_fraction(), 100.0 * planner.grazing_fraction(), planner.steps().size(), extra);
+                "coverage: %zu view(s) (%d extra) saw %.1f%% of the surface (%.2f%% of the visible part only at a "
+                "grazing angle); unseen %.2f%% of the visible surface",
+                planner.steps().size(), extra, 100.0 * seen, 100.0 * planner.grazing_fraction(),
+                100.0 * planner.unseen_fraction());
   std::string out = text;
-  if (planner.enclosed_fraction() > 0) {
-    std::snprintf(text, sizeof text, "; %.1f%% of the surface enclosed (no outside camera sees it)",
-                  100.0 * planner.enclosed_fraction());
+  if (planner.unseen_fraction() > 0.05 && extra == 0) out += " (--views auto adds views for it)";
+  if (enclosed > 0) {
+    std::snprintf(text, sizeof text, "; %.2f%% of the surface enclosed (no outside camera sees it)", 100.0 * enclosed);
     out += text;
   }
   // The inside of a vase is no failure of the views: say what happens to it.
-  if (planner.enclosed_fraction() > 0 || planner.unseen_fraction() > 0)
-    out += "; what no view painted is filled from the painted surface around it";
+  if (enclosed > 0 || planner.unseen_fraction() > 0)
+    out += "; what no view saw is filled from the painted surface around it";
   if (planner.has_region() && !planner.steps().empty()) {
     std::snprintf(text, sizeof text, "; edited area: unseen %.2f%%, grazing %.2f%%",
                   100.0 * planner.steps().back().region_unseen_fraction,

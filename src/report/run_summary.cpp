@@ -28,6 +28,7 @@ std::vector<ViewTiming> earlier_view_timings(const fs::path& run_dir, int first_
       t.seconds = v.value("seconds", 0.0);
       t.diffusion_s = v.value("diffusion_s", 0.0);
       t.projection_s = v.value("projection_s", 0.0);
+      t.fit_psnr_db = v.value("fit_psnr_db", 0.0);
       t.skipped = v.value("skipped", false);
       if (t.view < first_view) out.push_back(t);
     }
@@ -44,6 +45,7 @@ void write_run_summary(const fs::path& run_dir, const RunSummary& s) {
                      {"seconds", v.seconds},
                      {"diffusion_s", v.diffusion_s},
                      {"projection_s", v.projection_s},
+                     {"fit_psnr_db", v.fit_psnr_db},
                      {"skipped", v.skipped}});
   const nlohmann::json j = {{"kind", s.kind},
                             {"complete", s.complete},

@@ -4,7 +4,7 @@
 //   "seconds_by_stage": {diffusion, projection, other},
 //    "diffusion_parts": {unet_loop, vae, text_encoder, sampling_other, load,
 //    ...}, "peak_rss_bytes", "views": [{"view": N (1-based, as views/NN/),
-//    "seconds", "diffusion_s", "projection_s", "skipped"}]}
+//    "seconds", "diffusion_s", "projection_s", "fit_psnr_db", "skipped"}]}
 // Times are of this process; views painted by an earlier call (before --resume)
 // keep their entries from the previous summary.
 #pragma once
@@ -20,6 +20,7 @@ namespace texture::report {
 struct ViewTiming {
   int view = 0;  // 1-based
   double seconds = 0, diffusion_s = 0, projection_s = 0;
+  double fit_psnr_db = 0;  // the projection's render against the view where it was used (paint/projection.h)
   bool skipped = false;
 };
 

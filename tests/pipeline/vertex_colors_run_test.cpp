@@ -12,7 +12,10 @@
 #include <map>
 #include <tuple>
 
+#include <nlohmann/json.hpp>
+
 #include "gradient_view_generator.h"
+#include "core/file_util.h"
 #include "io/mesh_io.h"
 #include "pipeline/paint_run.h"
 #include "support/test_support.h"
@@ -107,6 +110,10 @@ TEST(VertexColorRun, VaseWritesColouredPlyAndGlbAndFillsTheInside) {
   ASSERT_TRUE(run_paint_job(vase, c, job, gen).complete);
   EXPECT_FALSE(fs::exists(job.run_dir / "texture.png"));
   EXPECT_FALSE(fs::exists(job.run_dir / "filled.png"));
+  // summary.json reports each view's fit: the render of the fitted vertex colours against the view.
+  const auto summary = nlohmann::json::parse(read_file_text(job.run_dir / "summary.json"));
+  ASSERT_EQ(summary.at("views").size(), c.camera.views.size());
+  for (const auto& v : summary.at("views")) EXPECT_GT(v.at("fit_psnr_db").get<double>(), 30.0) << v.dump();
 
   // Exports are in the frame the mesh was read in; the field is defined on the painted frame.
   const Mesh ply = load_mesh((job.run_dir / "mesh.ply").string());

@@ -6,13 +6,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.h"
+#include "io/mesh_io.h"
 #include "render/camera.h"
 #include "render/coverage_report.h"
 #include "render/coverage_test_meshes.h"
 #include "render/rasterizer.h"
 #include "render/view_planner.h"
+#include "support/test_support.h"
 
 namespace texture {
 namespace {
@@ -273,6 +276,33 @@ TEST(ViewPlanner, RejectsABadConfig) {
   c.coverage.views = "sometimes";
   const Mesh cube = test::cube_mesh(Eigen::Vector3f::Zero(), 0.3f);
   EXPECT_THROW(ViewPlanner(cube, c), Error);
+}
+
+}  // namespace
+}  // namespace texture
+
+namespace texture {
+namespace {
+
+// The summary line leads with what the views saw of the whole surface, and names the enclosed
+// part and `--views auto` when much of the visible surface was missed (the bundled vase: its
+// inside, seen only through the mouth).
+TEST(CoverageSummary, VaseLeadsWithWhatTheViewsSaw) {
+  MethodConfig c;
+  c.camera.render_size = 256;
+  c.coverage.samples = 20000;
+  Mesh vase = load_mesh((test::source_dir() / "examples" / "vase.obj").string());
+  normalize_mesh(vase, c.geometry.normalize_scale, c.geometry.normalize_y_shift);
+  const ViewPlanner p = plan(vase, c);
+  const std::string line = coverage_summary(p);
+  const double seen = (1 - p.enclosed_fraction()) * (1 - p.unseen_fraction());
+  char expected[64];
+  std::snprintf(expected, sizeof expected, "coverage: 10 view(s) (0 extra) saw %.1f%% of the surface", 100 * seen);
+  EXPECT_EQ(line.rfind(expected, 0), 0u) << line;
+  EXPECT_GT(p.unseen_fraction(), 0.05) << line;
+  EXPECT_NE(line.find("(--views auto adds views for it)"), std::string::npos) << line;
+  EXPECT_NE(line.find("of the surface enclosed"), std::string::npos) << line;
+  EXPECT_NE(line.find("filled from the painted surface around it"), std::string::npos) << line;
 }
 
 }  // namespace

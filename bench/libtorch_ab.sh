@@ -3,9 +3,10 @@
 # by default build/ (Debian's libtorch 1.13) against build-torch2/ (pip's libtorch 2.x).
 #   bench/libtorch_ab.sh OUT [BUILD_A BUILD_B]
 #   TEXTURE_AB_ROUNDS=2         rounds (each runs A then B)
-#   TEXTURE_AB_PARTS="unet2 unet1 view"   unet2 / unet1: `texture bench unet --dtype bf16` with 2 / 1
+#   TEXTURE_AB_PARTS="unet2 unet1 view"   unet2 / unet1: `texture bench unet` with 2 / 1
 #                               threads; view: one painting view of CGAL's cow (`paint --stop-after 1`,
-#                               DPM-Solver++ 20, bf16); each under /usr/bin/time
+#                               DPM-Solver++ 20); each under /usr/bin/time
+#   TEXTURE_AB_DTYPE=bf16       the dtype of both (fp32 on CPUs without native bf16, e.g. AVX2 only)
 # The models are full-size random weights (`make-tiny-model --full-size`, written once into OUT/models
 # by BUILD_A): loading them takes seconds, where `bench --full-size` spends ~45 cpu-s on random init.
 # Each result goes to OUT/PART.BUILD.ROUND.{json,log} with `uptime` before it; OUT/summary.tsv has one
@@ -15,6 +16,7 @@ here="$(cd "$(dirname "$0")/.." && pwd)"
 out="${1:?usage: bench/libtorch_ab.sh OUT [BUILD_A BUILD_B]}"
 builds=("${2:-$here/build}" "${3:-$here/build-torch2}")
 rounds="${TEXTURE_AB_ROUNDS:-2}"
+dtype="${TEXTURE_AB_DTYPE:-bf16}"
 parts="${TEXTURE_AB_PARTS:-unet2 unet1 view}"
 for b in "${builds[@]}"; do [ -x "$b/texture" ] || { echo "libtorch_ab: $b/texture: not built" >&2; exit 1; }; done
 mkdir -p "$out"
@@ -42,12 +44,12 @@ run_part() {  # PART BUILD_INDEX ROUND
   case "$part" in
     unet2 | unet1)
       /usr/bin/time -f 'time: %e s wall, %U user, %S sys, %M KiB' "$b/texture" bench unet --model "$models/depth" \
-        --dtype bf16 --threads "${part#unet}" --repeat "${TEXTURE_AB_REPEAT:-2}" --json >"$out/$tag.json" 2>>"$out/$tag.log" ;;
+        --dtype "$dtype" --threads "${part#unet}" --repeat "${TEXTURE_AB_REPEAT:-2}" --json >"$out/$tag.json" 2>>"$out/$tag.log" ;;
     view)
       rm -rf "$out/$tag.run"
       /usr/bin/time -f 'time: %e s wall, %U user, %S sys, %M KiB' "$b/texture" paint "$out/meshes/cow.off" \
         -o "$out/$tag.run" --prompt "a photo of a spotted cow" --depth-model "$models/depth" \
-        --inpaint-model "$models/inpaint" --dtype bf16 --scheduler dpmsolver++ --steps 20 --stop-after 1 \
+        --inpaint-model "$models/inpaint" --dtype "$dtype" --scheduler dpmsolver++ --steps 20 --stop-after 1 \
         >>"$out/$tag.log" 2>&1 ;;
     *) echo "libtorch_ab: unknown part $part" >&2; exit 1 ;;
   esac

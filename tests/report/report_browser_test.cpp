@@ -18,6 +18,8 @@
 
 #include "cli/paint_cli_fixtures.h"
 #include "image/image_io.h"
+#include "io/mesh_io.h"
+#include "io/ply_export.h"
 
 namespace texture {
 namespace {
@@ -310,6 +312,50 @@ TEST(UntexturedViewer, DefaultsShowTheMesh) {
   const double iou = uni ? static_cast<double>(inter) / uni : 0;
   std::printf("untextured elephant at the page's defaults: silhouette IoU %.4f\n", iou);
   EXPECT_GE(iou, 0.95);
+}
+
+// A vertex-coloured mesh (`paint --colors vertex`'s mesh.ply) in `texture view`: the page shows
+// the colours as `texture render` draws them (it opens unlit, as a textured mesh does).
+TEST(VertexColoredViewer, ShowsTheColoursAsTextureRenderDoes) {
+  if (!require_chromium()) GTEST_SKIP() << "chromium missing (apt install chromium)";
+  const fs::path dir = test::temp_dir("vertex_colored_viewer");
+  Mesh vase = load_mesh((test::source_dir() / "examples" / "vase.obj").string());
+  Eigen::Vector3f lo = vase.positions[0], hi = lo;
+  for (const auto& p : vase.positions) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  for (const auto& p : vase.positions) {
+    const Eigen::Vector3f q = (p - lo).cwiseQuotient(hi - lo);
+    vase.colors.emplace_back(0.1f + 0.8f * q.x(), 0.2f + 0.7f * q.y(), 0.9f - 0.8f * q.z());
+  }
+  vase.materials.clear();
+  vase.face_material.clear();
+  save_ply((dir / "vase.ply").string(), vase);
+  const std::string mesh = shell_quote((dir / "vase.ply").string());
+  const auto view = test::run_cli("view " + mesh + " -o " + shell_quote((dir / "page.html").string()));
+  ASSERT_EQ(view.exit_code, 0) << view.err;
+  constexpr int kSize = 256;
+  const std::string at = "30,70,1.4";
+  Image shots[2];
+  const char* bgs[2] = {"ffffff", "000000"};
+  for (int i = 0; i < 2; ++i) {
+    const fs::path shot = dir / (std::string("page_") + bgs[i] + ".png");
+    const auto r = chromium("--screenshot=" + shell_quote(shot.string()),
+                            file_url(dir / "page.html") + "#view=" + at + "&solo&bg=" + bgs[i], dir, kSize);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_TRUE(console_errors(r.err).empty()) << r.err;
+    shots[i] = load_image_rgb(shot.string());
+  }
+  const std::string common = " --view " + at + " --size " + std::to_string(kSize);
+  const auto rc =
+      test::run_cli("render " + mesh + common + " --what color -o " + shell_quote((dir / "color.png").string()));
+  const auto rm =
+      test::run_cli("render " + mesh + common + " --what mask -o " + shell_quote((dir / "mask.png").string()));
+  ASSERT_EQ(rc.exit_code, 0) << rc.err;
+  ASSERT_EQ(rm.exit_code, 0) << rm.err;
+  const Match m = compare(shots[0], shots[1], load_image_rgb((dir / "color.png").string()),
+                          load_image((dir / "mask.png").string()));
+  std::printf("vertex-coloured vase in texture view: IoU %.4f, PSNR %.1f dB against texture render\n", m.iou, m.psnr);
+  EXPECT_GE(m.iou, 0.98);
+  EXPECT_GE(m.psnr, 30.0);
 }
 
 }  // namespace

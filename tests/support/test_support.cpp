@@ -63,8 +63,8 @@ CliResult run_cli(const std::string& args, int timeout_s) {
   const std::string stem = std::to_string(::getpid()) + "-" + std::to_string(counter++);
   const fs::path out = dir / (stem + ".out"), err = dir / (stem + ".err");
   // `timeout` turns a hang into exit code 124, which the tests report as a failure.
-  const std::string cmd = "timeout " + std::to_string(timeout_s) + " " + shell_quote(TEXTURE_CLI) + " " + args +
-                          " >" + shell_quote(out.string()) + " 2>" + shell_quote(err.string()) + " </dev/null";
+  const std::string cmd = "timeout " + std::to_string(timeout_s) + " " + shell_quote(TEXTURE_CLI) + " " + args + " >" +
+                          shell_quote(out.string()) + " 2>" + shell_quote(err.string()) + " </dev/null";
   const int status = std::system(cmd.c_str());
   CliResult r;
   if (WIFEXITED(status)) {
@@ -94,10 +94,20 @@ fs::path cgal_meshes_dir() {
       return;
     }
     if (!fs::exists(tarball)) return;
-    fs::create_directories(dest);
-    const std::string cmd = "tar -xzf " + shell_quote(tarball.string()) + " -C " + shell_quote(dest.string()) +
-                            " data/meshes 2>/dev/null";
-    if (std::system(cmd.c_str()) == 0 && fs::exists(meshes)) result = meshes;
+    // Extracted into a folder of this process, then renamed into place: the test processes ctest
+    // runs at once never read, or extract over, a half-written folder (two extracting into one
+    // folder made a test see "missing" meshes). A folder there without cow.off is a partial one
+    // of an older build: no rename leaves one.
+    std::error_code ec;
+    if (fs::exists(dest) && !fs::exists(meshes / "cow.off")) fs::remove_all(dest, ec);
+    const fs::path mine = fs::path(TEXTURE_BINARY_DIR) / ("cgal-data.tmp." + std::to_string(::getpid()));
+    fs::remove_all(mine, ec);
+    fs::create_directories(mine);
+    const std::string cmd =
+        "tar -xzf " + shell_quote(tarball.string()) + " -C " + shell_quote(mine.string()) + " data/meshes 2>/dev/null";
+    if (std::system(cmd.c_str()) == 0) fs::rename(mine, dest, ec);  // fails when another process was first
+    fs::remove_all(mine, ec);
+    if (fs::exists(meshes / "cow.off")) result = meshes;
   });
   return result;
 }

@@ -76,9 +76,7 @@ void run_vertex_edit(const EditOptions& e, RunPlan& plan) {
     fail_file(o.mesh,
               "has no vertex colours to refine (a PLY with red / green / blue or a glTF with COLOR_0; "
               "`texture paint --colors vertex` writes one)");
-  Image colors = vertex_color_image(mesh.mesh.positions.size(), 3, run.config.trimap.default_color);
-  for (std::size_t i = 0; i < mesh.mesh.positions.size(); ++i)
-    for (int c = 0; c < 3; ++c) colors.data[i * 3 + c] = mesh.mesh.colors[i][c];
+  const Image colors = vertex_color_image(mesh.mesh);
   DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
   if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());
   record_run(plan);  // RUN/run.json, before the first view

@@ -50,10 +50,8 @@ void run_project(const ProjectArgs& args) {
   if (!args.solver.empty()) cfg.projection.solver = args.solver;
   if (args.texture_size != 0) cfg.atlas.texture_size = args.texture_size;
   cfg.projection.target = args.colors;
+  require_solver_for_target(cfg.projection);
   const bool vertex = parse_color_target(args.colors) == ColorTarget::vertex;
-  if (vertex && cfg.projection.solver != "direct")
-    fail("--colors vertex fits the vertex colours with the direct solver; --solver " + cfg.projection.solver +
-         " fits an atlas");
   std::string out_ext = std::filesystem::path(args.output).extension().string();
   std::transform(out_ext.begin(), out_ext.end(), out_ext.begin(), [](unsigned char c) { return std::tolower(c); });
   if (vertex && out_ext != ".ply" && out_ext != ".glb")

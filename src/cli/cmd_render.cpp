@@ -19,6 +19,7 @@
 #include "render/camera.h"
 #include "render/rasterizer.h"
 #include "render/texture_sampling.h"
+#include "paint/vertex_colors.h"
 
 namespace texture::cli {
 namespace {
@@ -90,9 +91,7 @@ void run_render(const RenderArgs& args) {
 
   Image out;
   if (vertex_colors) {
-    Image colors(static_cast<int>(mesh.positions.size()), 1, 3);
-    for (std::size_t i = 0; i < mesh.positions.size(); ++i)
-      for (int c = 0; c < 3; ++c) colors.data[i * 3 + c] = mesh.colors[i][c];
+    const Image colors = vertex_color_image(mesh);
     Image back(size, size, 3);
     for (std::size_t i = 0; i < back.data.size(); ++i) back.data[i] = background[i % 3];
     out = render_vertex_colors(frame, mesh, colors, &back, true);

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cli/mesh_flags.h"
+#include "paint/vertex_colors.h"
 #include "core/error.h"
 #include "core/file_util.h"
 #include "models/model_folder.h"
@@ -143,11 +144,7 @@ MethodConfig resolve_paint_config(const PaintCliOptions& o, const MethodConfig* 
   parse_paint_mode(c.guide.mode);  // validates
   if (c.projection.solver != "direct" && c.projection.solver != "adam")
     fail("--solver " + c.projection.solver + ": expected direct or adam");
-  if (c.projection.target != "atlas" && c.projection.target != "vertex")
-    fail("--colors " + c.projection.target + ": expected atlas or vertex");
-  if (c.projection.target == "vertex" && c.projection.solver != "direct")
-    fail("--colors vertex fits the vertex colours with the direct solver; --solver " + c.projection.solver +
-         " fits an atlas");
+  require_solver_for_target(c.projection);  // and that --colors is atlas or vertex
   if (c.projection.target == "vertex" && o.unwrap) fail("--unwrap makes an atlas; --colors vertex needs none");
   if (c.guide.num_inference_steps < 1 || c.guide.num_inference_steps > 1000) fail("--steps must be between 1 and 1000");
   const int t = c.atlas.texture_size;

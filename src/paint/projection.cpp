@@ -395,21 +395,35 @@ void update_z_cache(Image& z_cache, const Image& z_normals) {
   }
 }
 
+namespace {
+
+// What both fits read of the view: the per-pixel images at the frame's size.
+void require_view_images(const ProjectionProblem& p) {
+  const RasterFrame& f = *p.frame;
+  require_image(p.background, f.width, f.height, 3, "the background");
+  require_image(p.target, f.width, f.height, 3, "the painted view");
+  require_image(p.weights, f.width, f.height, 1, "the weights");
+  require_image(p.z_cache, f.width, f.height, 1, "the z cache");
+}
+
+void require_finite_target(const ProjectionProblem& p) {
+  for (float v : p.target.data)
+    if (!std::isfinite(v)) fail("projection: the painted view holds a non-finite value");
+}
+
+}  // namespace
+
 void validate_problem(const ProjectionProblem& p, const Image& texture, const Image& meta_texture) {
   if (!p.frame) fail("projection: no raster frame");
   const RasterFrame& f = *p.frame;
   if (f.uv.size() != 2 * f.pixels() || f.mask.size() != f.pixels())
     fail("projection: the raster frame has no UVs (the mesh needs a UV atlas)");
-  require_image(p.background, f.width, f.height, 3, "the background");
-  require_image(p.target, f.width, f.height, 3, "the painted view");
-  require_image(p.weights, f.width, f.height, 1, "the weights");
-  require_image(p.z_cache, f.width, f.height, 1, "the z cache");
+  require_view_images(p);
   if (texture.channels != 3 || texture.width < 2 || texture.height < 2)
     fail("projection: the texture must be RGB, at least 2x2");
   if (meta_texture.channels < 1 || meta_texture.width != texture.width || meta_texture.height != texture.height)
     fail("projection: the meta texture must have the texture's size");
-  for (float v : p.target.data)
-    if (!std::isfinite(v)) fail("projection: the painted view holds a non-finite value");
+  require_finite_target(p);
 }
 
 namespace {
@@ -451,40 +465,61 @@ ProjectionLoss projection_loss(const ProjectionProblem& p, const Image& texture,
                            render_from_frame(f, meta_texture, nullptr, false));
 }
 
-ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& texture, Image& meta_texture,
-                                         const DirectSolverOptions& options) {
-  validate_problem(p, texture, meta_texture);
+namespace {
+
+// The direct fit of a validated problem, whatever the unknowns: `build(channels, weight, target)`
+// makes the normal equations (atlas texels or vertices), `render(values, background, clamp)` the
+// frame's render of them. Colour first (weights m_s, target the view), then the meta channel 0
+// (weight 1 on the object, target the z cache).
+template <typename Build, typename Render>
+ProjectionResult fit_view(const ProjectionProblem& p, Image& colors, Image& meta, const DirectSolverOptions& options,
+                          Build build, Render render) {
   const auto t0 = SteadyClock::now();
   const RasterFrame& f = *p.frame;
-  // "Seen" = some earlier view fitted the texel's z (meta channel 0 > 0); read before the
+  // "Seen" = some earlier view fitted the unknown's z (meta channel 0 > 0); read before the
   // meta fit below changes it.
-  const auto seen = [&](std::int32_t texel) {
-    return meta_texture.data[static_cast<std::size_t>(texel) * meta_texture.channels] > 0.f;
+  const auto seen = [&](std::int32_t unknown) {
+    return meta.data[static_cast<std::size_t>(unknown) * meta.channels] > 0.f;
   };
   ProjectionResult r;
   auto t = SteadyClock::now();
-  const StencilSystem rgb = build_system(
-      f, texture.width, texture.height, 3,
-      [&](std::size_t i) { return double(p.weights.data[i * p.weights.channels]); },
+  const auto rgb = build(
+      3, [&](std::size_t i) { return double(p.weights.data[i * p.weights.channels]); },
       [&](std::size_t i, int c) { return double(p.target.data[3 * i + c]); });
   r.system_seconds += seconds_since(t);
   t = SteadyClock::now();
-  r.iterations_rgb = fit_channels(rgb, texture, 3, options, seen);
+  r.iterations_rgb = fit_channels(rgb, colors, 3, options, seen);
   r.cg_seconds += seconds_since(t);
   t = SteadyClock::now();
-  const StencilSystem meta = build_system(
-      f, meta_texture.width, meta_texture.height, 1, [&](std::size_t i) { return f.mask[i] ? 1.0 : 0.0; },
+  const auto z = build(
+      1, [&](std::size_t i) { return f.mask[i] ? 1.0 : 0.0; },
       [&](std::size_t i, int) { return double(p.z_cache.data[i * p.z_cache.channels]); });
   r.system_seconds += seconds_since(t);
   t = SteadyClock::now();
-  r.iterations_meta = fit_channels(meta, meta_texture, 1, options, seen);
+  r.iterations_meta = fit_channels(z, meta, 1, options, seen);
   r.cg_seconds += seconds_since(t);
-  r.rgb_render = render_from_frame(f, texture, &p.background, true);
-  r.meta_render = render_from_frame(f, meta_texture, nullptr, false);
+  r.rgb_render = render(colors, &p.background, true);
+  r.meta_render = render(meta, nullptr, false);
   r.iterations = std::max(r.iterations_rgb, r.iterations_meta);
   r.loss = loss_from_renders(p, r.rgb_render, r.meta_render);  // the renders just made
   r.seconds = seconds_since(t0);
   return r;
+}
+
+}  // namespace
+
+ProjectionResult solve_projection_direct(const ProjectionProblem& p, Image& texture, Image& meta_texture,
+                                         const DirectSolverOptions& options) {
+  validate_problem(p, texture, meta_texture);
+  const RasterFrame& f = *p.frame;
+  return fit_view(
+      p, texture, meta_texture, options,
+      [&](int channels, auto weight, auto target) {
+        return build_system(f, texture.width, texture.height, channels, weight, target);
+      },
+      [&](const Image& values, const Image* background, bool clamp) {
+        return render_from_frame(f, values, background, clamp);
+      });
 }
 
 ProjectionResult solve_projection_vertices(const ProjectionProblem& p, const Mesh& mesh, Image& colors,
@@ -493,43 +528,18 @@ ProjectionResult solve_projection_vertices(const ProjectionProblem& p, const Mes
   const RasterFrame& f = *p.frame;
   if (f.face_id.size() != f.pixels() || f.barycentric.size() != 3 * f.pixels() || f.mask.size() != f.pixels())
     fail("projection: the raster frame has no face ids and barycentric weights");
-  require_image(p.background, f.width, f.height, 3, "the background");
-  require_image(p.target, f.width, f.height, 3, "the painted view");
-  require_image(p.weights, f.width, f.height, 1, "the weights");
-  require_image(p.z_cache, f.width, f.height, 1, "the z cache");
+  require_view_images(p);
   require_vertex_image(colors, mesh, "projection: the vertex colours");
   if (colors.channels != 3) fail("projection: the vertex colours must be RGB");
   if (meta_colors.channels < 1 || meta_colors.width != colors.width || meta_colors.height != colors.height)
     fail("projection: the vertex meta colours must have the colours' layout");
-  for (float v : p.target.data)
-    if (!std::isfinite(v)) fail("projection: the painted view holds a non-finite value");
-  const auto t0 = SteadyClock::now();
-  const auto seen = [&](std::int32_t vertex) {
-    return meta_colors.data[static_cast<std::size_t>(vertex) * meta_colors.channels] > 0.f;
-  };
-  ProjectionResult r;
-  auto t = SteadyClock::now();
-  const VertexSystem rgb = build_vertex_system(
-      f, mesh, 3, [&](std::size_t i) { return double(p.weights.data[i * p.weights.channels]); },
-      [&](std::size_t i, int c) { return double(p.target.data[3 * i + c]); });
-  r.system_seconds += seconds_since(t);
-  t = SteadyClock::now();
-  r.iterations_rgb = fit_channels(rgb, colors, 3, options, seen);
-  r.cg_seconds += seconds_since(t);
-  t = SteadyClock::now();
-  const VertexSystem meta = build_vertex_system(
-      f, mesh, 1, [&](std::size_t i) { return f.mask[i] ? 1.0 : 0.0; },
-      [&](std::size_t i, int) { return double(p.z_cache.data[i * p.z_cache.channels]); });
-  r.system_seconds += seconds_since(t);
-  t = SteadyClock::now();
-  r.iterations_meta = fit_channels(meta, meta_colors, 1, options, seen);
-  r.cg_seconds += seconds_since(t);
-  r.rgb_render = render_vertex_colors(f, mesh, colors, &p.background, true);
-  r.meta_render = render_vertex_colors(f, mesh, meta_colors, nullptr, false);
-  r.iterations = std::max(r.iterations_rgb, r.iterations_meta);
-  r.loss = loss_from_renders(p, r.rgb_render, r.meta_render);
-  r.seconds = seconds_since(t0);
-  return r;
+  require_finite_target(p);
+  return fit_view(
+      p, colors, meta_colors, options,
+      [&](int channels, auto weight, auto target) { return build_vertex_system(f, mesh, channels, weight, target); },
+      [&](const Image& values, const Image* background, bool clamp) {
+        return render_vertex_colors(f, mesh, values, background, clamp);
+      });
 }
 
 namespace {

@@ -15,7 +15,13 @@ namespace texture {
 ColorTarget parse_color_target(const std::string& name) {
   if (name == "atlas") return ColorTarget::atlas;
   if (name == "vertex") return ColorTarget::vertex;
-  fail("--colors must be atlas or vertex, got '" + name + "'");
+  fail("--colors " + name + ": expected atlas or vertex");
+}
+
+void require_solver_for_target(const ProjectionConfig& config) {
+  if (parse_color_target(config.target) == ColorTarget::vertex && config.solver != "direct")
+    fail("--colors vertex fits the vertex colours with the direct solver; --solver " + config.solver +
+         " fits an atlas");
 }
 
 const char* color_target_name(ColorTarget target) { return target == ColorTarget::vertex ? "vertex" : "atlas"; }
@@ -25,6 +31,14 @@ Image vertex_color_image(std::size_t vertices, int channels, const std::array<fl
   const int height = std::max(1, static_cast<int>((vertices + width - 1) / width));
   Image image(width, height, channels);
   for (std::size_t i = 0; i < image.data.size(); ++i) image.data[i] = fill[i % channels % 3];
+  return image;
+}
+
+Image vertex_color_image(const Mesh& mesh) {
+  if (!mesh.has_colors()) fail("the mesh has no vertex colours");
+  Image image = vertex_color_image(mesh.positions.size(), 3, {0.f, 0.f, 0.f});
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i)
+    for (int c = 0; c < 3; ++c) image.data[i * 3 + c] = mesh.colors[i][c];
   return image;
 }
 

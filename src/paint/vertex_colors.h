@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "core/method_config.h"
 #include "geometry/mesh.h"
 #include "image/image.h"
 #include "render/raster_frame.h"
@@ -25,10 +26,14 @@ namespace texture {
 // What painting writes into: the atlas (the paper's default) or the vertices.
 enum class ColorTarget { atlas, vertex };
 ColorTarget parse_color_target(const std::string& name);  // "atlas" | "vertex"
+// Error unless projection.solver can fit projection.target: the reference's Adam fits an atlas.
+void require_solver_for_target(const ProjectionConfig& config);
 const char* color_target_name(ColorTarget target);
 
 // An image with one texel per vertex, every texel `fill`: width ceil(sqrt(n)), enough rows.
 Image vertex_color_image(std::size_t vertices, int channels, const std::array<float, 3>& fill);
+// The mesh's own per-vertex colours (Mesh::colors) in that layout.
+Image vertex_color_image(const Mesh& mesh);
 // Error unless `colors` has room for the mesh's vertices (a checkpoint of another mesh).
 void require_vertex_image(const Image& colors, const Mesh& mesh, const char* what);
 

@@ -3,10 +3,11 @@ project(texture_cpp VERSION 0.1.0 LANGUAGES CXX C)
 
 # texture.cpp: one library (a static library per layer, see docs/ARCHITECTURE.md) and the
 # `texture` CLI. Layers, bottom to top:
-#   core -> image -> geometry -> io -> atlas, render -> paint -> paint_adam, models -> diffusion,
-#   pipeline -> nn -> transfer -> cli (torch-free `texture`, and `texture-nn`); api (include/texture/texture.h)
-# diffusion is the only layer whose public API includes libtorch headers; torch-free layers
-# (core ... paint, transfer's data set, the light CLI) never link it.
+#   core -> image -> geometry -> io -> atlas, render -> paint, models, report -> transfer, batch,
+#   pipeline -> nn (all libtorch code) -> nn_tools -> cli (torch-free `texture`, and `texture-nn`);
+#   api (include/texture/texture.h) over them.
+# nn is the only layer that links libtorch, and only its sub-folder nn/diffusion/ has headers that
+# include libtorch; every layer below it is torch-free (and so is the `texture` binary).
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -70,11 +71,15 @@ function(texture_layer_root name folder headers out)
   set(root "${CMAKE_BINARY_DIR}/layers/${name}")
   file(REMOVE_RECURSE "${root}")
   file(MAKE_DIRECTORY "${root}/${folder}")
+  texture_link_headers("${root}" "${folder}" "${headers}")
+  set(${out} "${root}" PARENT_SCOPE)
+endfunction()
+function(texture_link_headers root folder headers)
+  file(MAKE_DIRECTORY "${root}/${folder}")
   foreach(header ${headers})
     get_filename_component(file_name "${header}" NAME)
     file(CREATE_LINK "${header}" "${root}/${folder}/${file_name}" SYMBOLIC)
   endforeach()
-  set(${out} "${root}" PARENT_SCOPE)
 endfunction()
 
 # The headers of src/FOLDER that belong to a module: all, those whose stem is one of ONLY's
@@ -100,22 +105,42 @@ function(texture_module_headers folder only except out)
   endforeach()
   set(${out} "${kept}" PARENT_SCOPE)
 endfunction()
+# A layer may span several folders (DIR nn nn/diffusion ...: nn holds all libtorch code in
+# sub-folders, one concept each); SOURCES / EXCLUDE name files of the first folder.
 function(texture_module name)
-  cmake_parse_arguments(M "TORCH" "DIR" "DEPS;SOURCES;EXCLUDE" ${ARGN})
+  cmake_parse_arguments(M "TORCH" "" "DIR;DEPS;SOURCES;EXCLUDE" ${ARGN})
   if(NOT M_DIR)
     set(M_DIR ${name})
   endif()
+  list(GET M_DIR 0 first_dir)
   if(M_SOURCES)
-    list(TRANSFORM M_SOURCES PREPEND "${CMAKE_SOURCE_DIR}/src/${M_DIR}/" OUTPUT_VARIABLE sources)
+    list(TRANSFORM M_SOURCES PREPEND "${CMAKE_SOURCE_DIR}/src/${first_dir}/" OUTPUT_VARIABLE sources)
   else()
-    file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/${M_DIR}/*.cpp")
+    set(sources "")
+    foreach(dir ${M_DIR})
+      file(GLOB dir_sources CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/${dir}/*.cpp")
+      list(APPEND sources ${dir_sources})
+    endforeach()
     foreach(excluded ${M_EXCLUDE})
-      list(REMOVE_ITEM sources "${CMAKE_SOURCE_DIR}/src/${M_DIR}/${excluded}")
+      list(REMOVE_ITEM sources "${CMAKE_SOURCE_DIR}/src/${first_dir}/${excluded}")
     endforeach()
   endif()
-  texture_record_layer(${name} "${M_DIR}" "${sources}" "${M_DEPS}" ${M_TORCH})
-  texture_module_headers(${M_DIR} "${M_SOURCES}" "${M_EXCLUDE}" headers)
-  texture_layer_root(${name} ${M_DIR} "${headers}" include_root)
+  # The layering test checks an include by its first folder ("nn/diffusion/unet.h": nn).
+  set(top_dirs "")
+  foreach(dir ${M_DIR})
+    string(REGEX REPLACE "/.*" "" top "${dir}")
+    list(APPEND top_dirs ${top})
+  endforeach()
+  list(REMOVE_DUPLICATES top_dirs)
+  texture_record_layer(${name} "${top_dirs}" "${sources}" "${M_DEPS}" ${M_TORCH})
+  texture_module_headers(${first_dir} "${M_SOURCES}" "${M_EXCLUDE}" headers)
+  texture_layer_root(${name} ${first_dir} "${headers}" include_root)
+  set(more_dirs ${M_DIR})
+  list(REMOVE_AT more_dirs 0)
+  foreach(dir ${more_dirs})
+    texture_module_headers(${dir} "" "" dir_headers)
+    texture_link_headers("${include_root}" "${dir}" "${dir_headers}")
+  endforeach()
   if(NOT sources)  # a layer that is still headers only
     add_library(texture_${name} INTERFACE)
     target_include_directories(texture_${name} INTERFACE "${include_root}")
@@ -168,20 +193,13 @@ if(draco_FOUND)
 endif()
 texture_module(atlas DEPS texture_geometry)
 texture_module(render DEPS texture_geometry texture_image)
-# paint: trimap, crop, projection; torch-free (the Adam solver is paint_adam's).
+# paint: trimap, crop, projection; torch-free (the Adam solver is nn's, nn/adam/).
 texture_module(paint DEPS texture_render texture_atlas texture_io)
-# paint_adam: the reference's Adam projection (libtorch autograd) and the reference-case runners.
-texture_module(paint_adam TORCH DEPS texture_paint)
 # models: finding and identifying model folders, and the CLIP tokenizer; torch-free (only files
 # are read), so `texture tokenize` and the run-state checks need no network binary.
 # ICU: Unicode categories, case mapping and NFC for the tokenizer's text cleaning.
 find_package(ICU REQUIRED COMPONENTS uc)
 texture_module(models DEPS texture_core ICU::uc ZLIB::ZLIB)
-texture_module(diffusion TORCH DEPS texture_models texture_image texture_io)
-# A CUDA build of libtorch (a download, PyTorch's wheel): GPU memory statistics (runtime.h).
-if(TARGET c10_cuda OR TARGET torch_cuda)
-  target_compile_definitions(texture_diffusion PRIVATE TEXTURE_WITH_CUDA=1)
-endif()
 # report: RUN/report.html (three.js viewer, views, facts), summary.json; torch-free. The page
 # embeds three.js and Chart.js from Debian's libjs-three / libjs-chart.js (scripts/install-deps.sh);
 # their folders are found here and can be overridden at run time ($TEXTURE_THREE_DIR, $TEXTURE_CHARTJS_DIR).
@@ -199,19 +217,30 @@ endforeach()
 # batch: `texture batch`'s manifest, claims, status, gallery and Slurm script; torch-free.
 texture_module(batch DEPS texture_report)
 # pipeline: the painting / editing loop over the ViewGenerator interface (pipeline/painter.h), run
-# folders and run.json; torch-free.
-texture_module(pipeline DEPS texture_paint texture_report)
-# nn: the diffusion ViewGenerator (networks behind a pimpl) and a batch's loaded models: the
-# libtorch side of painting, above the torch-free pipeline.
-texture_module(nn TORCH DEPS texture_pipeline texture_diffusion texture_paint_adam texture_models)
-# transfer: the training data set is torch-free (`texture dataset`); the trainer is not.
-texture_module(transfer_data DIR transfer EXCLUDE trainer.cpp DEPS texture_paint)
-texture_module(transfer TORCH DIR transfer SOURCES trainer.cpp DEPS texture_transfer_data texture_diffusion)
+# folders, run.json and the run rules (pipeline/run_plan.h: what --resume and edit take from a run); torch-free.
+texture_module(pipeline DEPS texture_paint texture_report texture_models)
+# transfer: the training data sets (`texture dataset`), torch-free; the trainer is nn's.
+texture_module(transfer DEPS texture_paint)
+# nn: all libtorch code, behind the interfaces of the layers below (pipeline/view_generator.h,
+# paint/projection.h's solver hook) and pimpl headers:
+#   nn/            the diffusion ViewGenerator, a run's and a batch's models
+#   nn/diffusion/  the networks (CLIP, UNet, VAE, TAESD, DPT, U2-Net), schedulers, samplers, weights
+#   nn/adam/       the reference's Adam projection (projection.solver adam)
+#   nn/training/   the concept trainer (`texture learn`)
+texture_module(nn TORCH DIR nn nn/diffusion nn/adam nn/training
+               DEPS texture_pipeline texture_transfer texture_models texture_image texture_io)
+# A CUDA build of libtorch (a download, PyTorch's wheel): GPU memory statistics (runtime.h).
+if(TARGET c10_cuda OR TARGET torch_cuda)
+  target_compile_definitions(texture_nn PRIVATE TEXTURE_WITH_CUDA=1)
+endif()
+# nn_tools: what `texture debug` and `texture bench` run (the reference fixtures' case files and
+# runners, the benchmarks); linked by texture-nn, the tests and bench/, not by libtexture.so.
+texture_module(nn_tools TORCH DIR nn/tools DEPS texture_nn)
 
 # The CLI is two binaries (docs/ARCHITECTURE.md, "Two binaries"): `texture`, torch-free, runs
 # the commands that need no network and execs `texture-nn` (beside it) with the same argv for
 # the others; `texture-nn` has every command. Each src/cli/*.cpp registers its subcommands
-# (src/cli/registry.h). A file that needs libtorch (or pipeline / transfer's trainer) is
+# (src/cli/registry.h). A file that needs libtorch (nn) is
 # listed here, one per line; every other src/cli/*.cpp is torch-free and in both binaries.
 set(TEXTURE_NETWORK_CLI
     cmd_batch.cpp
@@ -229,7 +258,6 @@ set(TEXTURE_NETWORK_CLI
     cmd_learn.cpp
     cmd_make_tiny_model.cpp
     cmd_paint.cpp
-    learn_report.cpp
     paint_options.cpp
     photo_inputs.cpp
     run_state.cpp
@@ -237,9 +265,9 @@ set(TEXTURE_NETWORK_CLI
 file(GLOB cli_light_sources CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/cli/*.cpp")
 list(TRANSFORM TEXTURE_NETWORK_CLI PREPEND "${CMAKE_SOURCE_DIR}/src/cli/" OUTPUT_VARIABLE cli_network_sources)
 list(REMOVE_ITEM cli_light_sources ${cli_network_sources} "${CMAKE_SOURCE_DIR}/src/cli/front_end.cpp")
-set(texture_cli_light_deps texture_transfer_data texture_paint texture_report texture_models CLI11::CLI11)
+set(texture_cli_light_deps texture_transfer texture_paint texture_report texture_models CLI11::CLI11)
 texture_record_layer(cli cli "${cli_light_sources}" "${texture_cli_light_deps}" FALSE)
-texture_record_layer(cli_nn cli "${cli_network_sources}" "texture_transfer;texture_nn;texture_batch" TRUE)
+texture_record_layer(cli_nn cli "${cli_network_sources}" "texture_nn_tools;texture_nn;texture_batch" TRUE)
 # The light commands are compiled once, as objects, into both binaries (static registration
 # survives linking objects).
 # The CLI's own headers: those of the network files (and the header-only ones only they use) are
@@ -256,7 +284,7 @@ target_include_directories(texture_cli_light PUBLIC "${cli_light_root}")
 target_link_libraries(texture_cli_light PUBLIC ${texture_cli_light_deps} PRIVATE texture_warnings)
 add_executable(texture-nn ${cli_network_sources})
 target_include_directories(texture-nn PRIVATE "${cli_network_root}")
-target_link_libraries(texture-nn PRIVATE texture_cli_light texture_transfer texture_nn texture_batch texture_warnings)
+target_link_libraries(texture-nn PRIVATE texture_cli_light texture_nn_tools texture_nn texture_batch texture_warnings)
 # `texture demo` finds the bundled example here (or beside an installed binary).
 target_compile_definitions(texture-nn PRIVATE TEXTURE_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 # The front end lists texture-nn's commands in its --help from cli/network_commands.h, so it

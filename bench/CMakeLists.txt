@@ -4,6 +4,6 @@ file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.c
 foreach(src ${bench_sources})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE texture_transfer texture_paint_adam benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE texture_nn_tools benchmark::benchmark)
   target_compile_definitions(${name} PRIVATE TEXTURE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endforeach()

@@ -7,6 +7,7 @@
 # Each under /usr/bin/time -v (CPU time, peak RSS) with `uptime` before and after, since the
 # machine may be shared. Needs about 7 GB of memory and 3 GB of disk in WORK.
 #   bench/fast_path.sh BUILD_DIR WORK_DIR
+# TEXTURE_FAST_DTYPE=fp32 for a CPU without native bf16 (bf16 is emulated there, and slower).
 set -eu
 build=${1:?usage: bench/fast_path.sh BUILD_DIR WORK_DIR}
 work=${2:?usage: bench/fast_path.sh BUILD_DIR WORK_DIR}
@@ -18,7 +19,7 @@ cow="$work/cow.off"
 [ -f "$work/sd2i/model_index.json" ] || "$texture" make-tiny-model --kind inpaint --full-size --seed 1 "$work/sd2i"
 [ -f "$work/taesd/config.json" ] || "$texture" make-tiny-model --kind taesd --full-size "$work/taesd"
 export OMP_WAIT_POLICY=PASSIVE
-common="--prompt 'a photo of a spotted cow' --depth-model $work/sd2d --inpaint-model $work/sd2i --dtype bf16 --turntable-frames 0"
+common="--prompt 'a photo of a spotted cow' --depth-model $work/sd2d --inpaint-model $work/sd2i --dtype ${TEXTURE_FAST_DTYPE:-bf16} --turntable-frames 0"
 
 run() {  # NAME ARGS...
   name=$1

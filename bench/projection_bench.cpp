@@ -21,7 +21,7 @@
 #include "paint/projection.h"
 #include "paint/texel_taps.h"
 #include "paint/trimap.h"
-#include "paint_adam/projection_adam.h"
+#include "nn/adam/projection_adam.h"
 #include "render/camera.h"
 #include "render/rasterizer.h"
 
@@ -137,7 +137,7 @@ BENCHMARK(BM_ViewDirect)->Unit(benchmark::kMillisecond)->Iterations(5)->MeasureP
 void BM_ViewAdam(benchmark::State& state) {
   const Scene& s = scene();
   ViewTimes sum;
-  install_adam_projection();  // project_back's "adam" solver (libtorch, paint_adam)
+  install_adam_projection();  // project_back's "adam" solver (libtorch, nn/adam/)
   for (auto _ : state) one_view(s, "adam", state, sum);
   set_times(state, sum);
 }

@@ -28,17 +28,18 @@ endfunction()
 
 set(texture_api_geometry_sources "${CMAKE_SOURCE_DIR}/src/api/mesh_api.cpp" "${CMAKE_SOURCE_DIR}/src/api/render_api.cpp")
 set(texture_api_geometry_deps texture_io texture_atlas texture_render)
-set(texture_api_paint_deps texture_nn texture_paint_adam texture_models)
+set(texture_api_paint_deps texture_nn texture_models)
+set(texture_api_paint_sources "${CMAKE_SOURCE_DIR}/src/api/paint_api.cpp" "${CMAKE_SOURCE_DIR}/src/api/learn_api.cpp")
 texture_module_headers(api "" "" texture_api_headers)
 texture_layer_root(api api "${texture_api_headers}" texture_api_root)
-texture_record_layer(api api "${texture_api_geometry_sources};${CMAKE_SOURCE_DIR}/src/api/paint_api.cpp"
+texture_record_layer(api api "${texture_api_geometry_sources};${texture_api_paint_sources}"
                      "${texture_api_geometry_deps};${texture_api_paint_deps}" TRUE)
 # texture::geometry (libtexture_geometry.so): meshes, atlas, rendering, coverage; no libtorch.
 texture_api_library(texture_geometry_library texture_geometry geometry
                     SOURCES ${texture_api_geometry_sources} DEPS ${texture_api_geometry_deps})
 # texture::texture (libtexture.so): all of it, painting too (links libtorch).
 texture_api_library(texture_library texture texture
-                    SOURCES ${texture_api_geometry_sources} "${CMAKE_SOURCE_DIR}/src/api/paint_api.cpp"
+                    SOURCES ${texture_api_geometry_sources} ${texture_api_paint_sources}
                     DEPS ${texture_api_geometry_deps} ${texture_api_paint_deps})
 
 install(TARGETS texture_geometry_library texture_library EXPORT textureTargets

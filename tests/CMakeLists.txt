@@ -18,13 +18,18 @@ target_compile_definitions(texture_test_support PRIVATE
 set(TEXTURE_TEST_ENV "OMP_WAIT_POLICY=PASSIVE")
 
 # One test executable per layer: tests/LAYER/*_test.cpp -> texture_LAYER_tests.
+# LINK: the library the folder's tests cover when it is not texture_LAYER (tests/diffusion: nn).
 function(texture_tests layer)
+  cmake_parse_arguments(T "" "LINK" "" ${ARGN})
+  if(NOT T_LINK)
+    set(T_LINK texture_${layer})
+  endif()
   file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cpp")
   if(NOT sources)
     return()
   endif()
   add_executable(texture_${layer}_tests ${sources})
-  target_link_libraries(texture_${layer}_tests PRIVATE texture_${layer} texture_test_support GTest::gtest_main)
+  target_link_libraries(texture_${layer}_tests PRIVATE ${T_LINK} texture_test_support GTest::gtest_main)
   if(NOT layer MATCHES "^(core|image|geometry)$")
     target_link_libraries(texture_${layer}_tests PRIVATE texture_io)  # tests load meshes / fixtures
   endif()
@@ -37,12 +42,14 @@ function(texture_tests layer)
                        PROPERTIES TIMEOUT 900 LABELS ${layer} ENVIRONMENT "${TEXTURE_TEST_ENV}")
 endfunction()
 
-foreach(layer core image geometry io atlas render report paint models diffusion pipeline transfer)
+foreach(layer core image geometry io atlas render report paint models pipeline transfer)
   texture_tests(${layer})
 endforeach()
-# paint's tests also cover paint_adam (the reference's Adam solver and its fixture runners).
-target_link_libraries(texture_paint_tests PRIVATE texture_paint_adam)
-# transfer (the trainer) no longer depends on pipeline; its tests paint with it.
+# The networks (nn/diffusion/) against the reference fixtures, read by nn_tools' case files.
+texture_tests(diffusion LINK texture_nn_tools)
+# paint's tests also cover nn/adam (the reference's Adam solver) and its fixture runners.
+target_link_libraries(texture_paint_tests PRIVATE texture_nn_tools)
+# transfer's tests train with nn/training/ and paint with the result.
 target_link_libraries(texture_transfer_tests PRIVATE texture_nn)
 # pipeline's tests paint with the diffusion generator too (nn, above pipeline).
 target_link_libraries(texture_pipeline_tests PRIVATE texture_nn)
@@ -66,14 +73,22 @@ set_tests_properties(layering_probe_fails PROPERTIES LABELS layering
 add_test(NAME layering_probe_control_compiles
          COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target texture_layering_control)
 set_tests_properties(layering_probe_control_compiles PROPERTIES LABELS layering)
+# The libtorch boundary the same way: the torch-free pipeline cannot include nn's headers.
+add_library(texture_layering_probe_nn OBJECT EXCLUDE_FROM_ALL layering_probe/pipeline_includes_nn.cpp)
+target_link_libraries(texture_layering_probe_nn PRIVATE texture_pipeline)
+add_test(NAME layering_probe_nn_fails
+         COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target texture_layering_probe_nn)
+set_tests_properties(layering_probe_nn_fails PROPERTIES LABELS layering
+                     PASS_REGULAR_EXPRESSION "nn/diffusion_generator\\.h: No such file or directory")
 # Two builds in one build folder at once would race on its ninja log.
-set_tests_properties(layering_probe_fails layering_probe_control_compiles PROPERTIES RESOURCE_LOCK build_folder)
+set_tests_properties(layering_probe_fails layering_probe_control_compiles layering_probe_nn_fails
+                     PROPERTIES RESOURCE_LOCK build_folder)
 # The torch-free front end builds without texture-nn: nothing texture-nn is made of is an input of
 # `texture` (it lists texture-nn's commands from cli/network_commands.h).
 if(CMAKE_GENERATOR STREQUAL "Ninja")
   add_test(NAME front_end_builds_alone COMMAND ${CMAKE_MAKE_PROGRAM} -C ${CMAKE_BINARY_DIR} -t inputs texture)
   set_tests_properties(front_end_builds_alone PROPERTIES LABELS layering
-                       FAIL_REGULAR_EXPRESSION "texture-nn|nn_binary|libtexture_(diffusion|pipeline|transfer|paint_adam)\\.a|libtorch")
+                       FAIL_REGULAR_EXPRESSION "texture-nn|nn_binary|libtexture_(nn|nn_tools|pipeline)\\.a|libtorch")
 endif()
 
 # The public library (include/texture/texture.h) as a program uses it: the shared
@@ -82,7 +97,7 @@ add_executable(texture_api_tests api/library_api_test.cpp)
 target_link_libraries(texture_api_tests PRIVATE texture::geometry texture_test_support GTest::gtest_main)
 add_dependencies(texture_api_tests texture)  # `texture render` and `views`: torch-free
 gtest_discover_tests(texture_api_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS api ENVIRONMENT "${TEXTURE_TEST_ENV}")
-add_executable(texture_api_paint_tests api/library_paint_test.cpp)
+add_executable(texture_api_paint_tests api/library_paint_test.cpp api/library_edit_learn_test.cpp)
 target_link_libraries(texture_api_paint_tests PRIVATE texture::texture texture_test_support GTest::gtest_main)
 add_dependencies(texture_api_paint_tests texture texture-nn)
 gtest_discover_tests(texture_api_paint_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS api ENVIRONMENT "${TEXTURE_TEST_ENV}")
@@ -94,7 +109,7 @@ set_tests_properties(install_package PROPERTIES LABELS api RESOURCE_LOCK build_f
 file(GLOB cli_test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*_test.cpp")
 if(cli_test_sources)
   add_executable(texture_cli_tests ${cli_test_sources})
-  target_link_libraries(texture_cli_tests PRIVATE texture_transfer texture_nn texture_test_support GTest::gtest_main)
+  target_link_libraries(texture_cli_tests PRIVATE texture_nn_tools texture_test_support GTest::gtest_main)
   target_sources(texture_cli_tests PRIVATE "${CMAKE_SOURCE_DIR}/src/cli/error_print.cpp")  # one_line_error
   target_include_directories(texture_cli_tests PRIVATE "${cli_light_root}")
   add_dependencies(texture_cli_tests texture texture-nn)

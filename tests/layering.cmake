@@ -5,7 +5,7 @@
 # (per layer: folder, sources, TORCH flag, allowed layers = its DEPS, transitively, and itself),
 # so the DEPS there are the one table of allowed dependencies. A file is checked through every
 # project header it includes, directly or not: what a layer can see is what it compiles.
-# A public header outside src/diffusion/ must never include libtorch.
+# A header outside src/nn/ (the one network layer) must never include libtorch.
 cmake_minimum_required(VERSION 3.20)
 include("${LAYER_TABLE}")
 set(src "${SOURCE_DIR}/src")
@@ -61,7 +61,7 @@ endforeach()
 
 file(GLOB_RECURSE headers "${src}/*.h")
 foreach(file IN LISTS headers)
-  if(file MATCHES "^${src}/diffusion/")
+  if(file MATCHES "^${src}/nn/")
     continue()
   endif()
   includes_of("${file}" lines)
@@ -69,7 +69,7 @@ foreach(file IN LISTS headers)
     if(line MATCHES "${torch_include}")
       file(RELATIVE_PATH rel "${SOURCE_DIR}" "${file}")
       set_property(GLOBAL APPEND PROPERTY VIOLATIONS
-                   "${rel}: a header outside src/diffusion/ includes libtorch (use a pimpl): ${line}")
+                   "${rel}: a header outside src/nn/ includes libtorch (use a pimpl): ${line}")
     endif()
   endforeach()
 endforeach()

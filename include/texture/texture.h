@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -141,7 +142,8 @@ struct PaintSettings {
   // Diffusers folders or Hugging Face repo ids, found offline in the cache (docs/MODELS.md).
   std::string depth_model = "stabilityai/stable-diffusion-2-depth";
   std::string inpaint_model = "stabilityai/stable-diffusion-2-inpainting";
-  bool quiet = true;  // false: the CLI's progress bar and notes on stderr
+  std::string concept_dir;  // a concept from learn() or `texture learn`: its tokens and UNet
+  bool quiet = true;        // false: the CLI's progress bar and notes on stderr
 
   std::function<void(const PaintProgress&)> on_progress;  // every sampling step
   std::function<bool()> should_stop;                      // asked before each view: true stops; the run stays resumable
@@ -163,5 +165,79 @@ TEXTURE_API PaintResult paint(const std::string& mesh_path, const std::string& r
 // Continues a stopped run (of paint() or `texture paint`) from RUN/run.json; of `settings` only
 // quiet and the callbacks are used.
 TEXTURE_API PaintResult resume_paint(const std::string& run_dir, const PaintSettings& settings = {});
+
+// ---- Editing (METHOD.md s6): texture::texture only -----------------------------------------
+
+struct EditSettings {
+  std::string texture;   // the atlas to refine (PNG / JPEG, square), for the mesh's UVs
+  std::string scribble;  // the same atlas with the user's strokes: scribble editing; "" = text refinement
+  // When the texture (or the mesh) lies in a run folder, the edit takes that run's models and
+  // config, as `texture edit` does; what is set here overrides it.
+  std::string prompt;  // required unless the texture's run has one
+  std::optional<std::string> negative_prompt;
+  std::optional<long long> seed;
+  std::vector<View> views;  // empty: the run's (else the method's schedule)
+  std::string config_file;  // MethodConfig keys, as `texture edit --config`
+  std::string depth_model;  // "" = the texture's run's, else stabilityai/stable-diffusion-2-depth
+  std::string inpaint_model;
+  bool quiet = true;
+
+  std::function<void(const PaintProgress&)> on_progress;
+  std::function<bool()> should_stop;
+};
+
+struct EditResult {
+  bool complete = false;
+  bool nothing_to_edit = false;  // the scribble equals the texture: nothing ran, no run folder
+  int views_painted = 0;
+  std::string run_dir;
+  std::string texture_png;  // RUN/texture.png, once complete
+  // Scribble editing, once complete: texels the user changed, and of them those no view saw
+  // (they stay as scribbled).
+  std::size_t edited_texels = 0, unrefined_texels = 0;
+};
+
+// Refines `settings.texture` of the mesh into the new run folder `run_dir`, as `texture edit MESH
+// --texture T [--scribble S] -o RUN` would, to the same texture bit for bit.
+TEXTURE_API EditResult edit(const std::string& mesh_path, const std::string& run_dir, const EditSettings& settings);
+// Continues a stopped edit run from RUN/run.json; of `settings` only quiet and the callbacks are used.
+TEXTURE_API EditResult resume_edit(const std::string& run_dir, const EditSettings& settings = {});
+
+// ---- Learning a concept (METHOD.md s5): texture::texture only ------------------------------
+
+struct LearnProgress {
+  long long step = 0, steps = 0;  // steps done (counting resumed ones), of how many
+  float loss = 0;                 // of the step just done
+};
+
+struct LearnSettings {
+  std::string depth_model = "stabilityai/stable-diffusion-2-depth";  // folder or repo id (cache)
+  long long steps = -1;          // total steps; < 0: transfer.max_train_steps (10000)
+  int images_per_direction = 0;  // rendered images per direction; 0: the config's (256)
+  int image_size = 0;            // training image size; 0: the config's (512)
+  long long seed = 0;
+  std::string config_file;     // MethodConfig keys (transfer.*), as `texture learn --config`
+  std::string dtype = "fp32";  // fp32 | bf16 | fp16 (CUDA) | auto
+  bool gradient_checkpointing = false;
+  long long checkpoint_every = 500;  // steps between saves (0 = only at the end)
+  bool resume = false;               // continue the training saved in the concept folder
+  MeshLoadSettings mesh;             // how the textured mesh is read
+  bool quiet = true;
+
+  std::function<void(const LearnProgress&)> on_progress;  // after every step
+  std::function<bool()> should_stop;                      // before every step: true saves and stops (resumable)
+};
+
+struct LearnResult {
+  bool complete = false;
+  long long steps_done = 0;   // in total
+  std::vector<float> losses;  // of the steps this call ran
+  std::string concept_dir;    // absolute; `texture paint --concept` / PaintSettings take it
+};
+
+// Learns the textured mesh's texture as a concept in `concept_dir`, as `texture learn MESH -o
+// CONCEPT` would (its tokens and fine-tuned depth UNet, losses.json, report.html).
+TEXTURE_API LearnResult learn(const std::string& textured_mesh, const std::string& concept_dir,
+                              const LearnSettings& settings = {});
 
 }  // namespace texture::api

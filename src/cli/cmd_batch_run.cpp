@@ -1,5 +1,5 @@
 // `texture batch run`'s painting: each item is the run `texture paint` would
-// make of it alone (the same plan_run, prepare_mesh, run_paint_job), with the models loaded
+// make of it alone (the same plan_run and run_planned_paint), with the models loaded
 // once per process (nn/batch_models.h). An item folder that holds run.json resumes as
 // `texture paint --resume ITEM` would.
 #include <algorithm>
@@ -17,7 +17,7 @@
 #include "core/file_util.h"
 #include "models/model_folder.h"
 #include "nn/batch_models.h"
-#include "pipeline/paint_run.h"
+#include "pipeline/planned_runs.h"
 #include "pipeline/run_manifest.h"
 
 namespace fs = std::filesystem;
@@ -128,12 +128,11 @@ int run_batch(const BatchRunOptions& batch_options) {
     ItemRun r = item_run(batch_options, item, dir);
     PaintCliOptions& o = r.options;
     RunPlan plan = plan_run(o, r.given, r.command_line, "paint");
-    const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false, o.allow_external_files},
-                                           plan.run.config, paint_uv_policy(plan.run.config, o.unwrap));
-    DiffusionViewGenerator& generator = models.generator_for(plan.run.config, diffusion_model_paths(o));
-    record_run(plan);
-    const PaintOutcome outcome = run_paint_job(mesh, plan.run.config, paint_job(o, plan.run), generator);
-    return outcome.complete;
+    const GeneratorLoader load = [&models](const MethodConfig& config,
+                                           const DiffusionModelPaths& paths) -> ViewGenerator& {
+      return models.generator_for(config, paths);
+    };
+    return run_planned_paint(o, plan, load).complete;
   };
   batch::WorkerOptions worker;
   worker.retries = batch_options.retries;

@@ -7,7 +7,7 @@
 
 #include "cli/network_commands.h"
 #include "cli/registry.h"
-#include "diffusion/bench.h"
+#include "nn/tools/bench.h"
 
 namespace texture::cli {
 namespace {

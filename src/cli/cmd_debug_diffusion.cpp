@@ -1,6 +1,6 @@
 // `texture debug inspect FILE` and the diffusion fixture runners of `texture debug run`
 // (text-encoder, scheduler, depth2img, img2img-step). The runners live in
-// diffusion/debug_runners.h so this file stays free of libtorch headers.
+// nn/tools/debug_runners.h so this file stays free of libtorch headers.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -8,7 +8,7 @@
 #include <string>
 
 #include "cli/debug_registry.h"
-#include "diffusion/debug_runners.h"
+#include "nn/tools/debug_runners.h"
 #include "io/safetensors.h"
 
 namespace texture::cli {

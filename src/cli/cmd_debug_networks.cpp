@@ -12,11 +12,11 @@
 
 #include "cli/debug_registry.h"
 #include "core/error.h"
-#include "diffusion/case_file.h"
-#include "diffusion/runtime.h"
-#include "diffusion/unet.h"
-#include "diffusion/vae.h"
-#include "diffusion/weights.h"
+#include "nn/tools/case_file.h"
+#include "nn/diffusion/runtime.h"
+#include "nn/diffusion/unet.h"
+#include "nn/diffusion/vae.h"
+#include "nn/diffusion/weights.h"
 #include "io/safetensors.h"
 
 namespace texture::cli {

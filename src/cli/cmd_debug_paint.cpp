@@ -10,7 +10,7 @@
 #include "cli/debug_registry.h"
 #include "core/error.h"
 #include "io/safetensors.h"
-#include "paint_adam/reference_case.h"
+#include "nn/tools/reference_case.h"
 
 namespace texture::cli {
 namespace {

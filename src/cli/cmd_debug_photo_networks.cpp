@@ -6,7 +6,7 @@
 #include <string>
 
 #include "cli/debug_registry.h"
-#include "diffusion/photo_debug_runners.h"
+#include "nn/tools/photo_debug_runners.h"
 
 namespace texture::cli {
 namespace {

@@ -12,7 +12,7 @@
 #include "core/interrupt.h"
 #include "core/method_config.h"
 #include "models/model_folder.h"
-#include "diffusion/tiny_model.h"
+#include "nn/diffusion/tiny_model.h"
 #include "nn/diffusion_generator.h"
 #include "pipeline/paint_run.h"
 

@@ -1,6 +1,6 @@
 // `texture learn MESH -o CONCEPT_DIR --depth-model DIR`: learn a textured mesh as a concept
 // (METHOD.md s5): renders of augmented copies (transfer/dataset.h) train new tokens and the
-// depth UNet (transfer/trainer.h); `texture paint NEW_MESH --concept CONCEPT_DIR` uses it.
+// depth UNet (nn/training/trainer.h); `texture paint NEW_MESH --concept CONCEPT_DIR` uses it.
 // `texture learn --images DIR|IMG... -o CONCEPT_DIR --depth-model DIR`: the same from photos
 // (transfer/photo_dataset.h): cut-outs on random colours, depth from a monocular estimator.
 #include <CLI/CLI.hpp>
@@ -15,13 +15,12 @@
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/method_config.h"
-#include "core/seed_mix.h"
 #include "cli/photo_inputs.h"
-#include "diffusion/concept.h"
-#include "diffusion/runtime.h"
-#include "transfer/dataset.h"
-#include "transfer/trainer.h"
-#include "cli/learn_report.h"
+#include "nn/diffusion/concept.h"
+#include "nn/diffusion/runtime.h"
+#include "nn/training/learn_run.h"
+#include "nn/training/trainer.h"
+#include "nn/training/learn_report.h"
 
 namespace texture::cli {
 namespace {
@@ -69,7 +68,8 @@ void run_photos(const LearnArgs& a, const MethodConfig& config, TrainerOptions t
   const TrainReport r = trainer.train(examples, steps);
   record_training_report(a.out, dataset, r, a.quiet);  // losses.json, the photos' sheet, report.html
   if (r.interrupted) {
-    std::fprintf(stderr, "learn: interrupted at step %lld; continue with --resume\n", static_cast<long long>(r.steps_done));
+    std::fprintf(stderr, "learn: interrupted at step %lld; continue with --resume\n",
+                 static_cast<long long>(r.steps_done));
     return;
   }
   std::printf("%s\n", a.out.c_str());
@@ -88,7 +88,8 @@ void run(const LearnArgs& a) {
   if (steps < 0) fail("--steps must be non-negative");
 
   if (a.mesh.empty() == a.photos.images.empty()) fail("texture learn: give either a textured MESH or --images PHOTOS");
-  if (a.mesh.empty() && a.images_per_direction) fail("--images-per-direction is for a mesh; photos are sampled in turn");
+  if (a.mesh.empty() && a.images_per_direction)
+    fail("--images-per-direction is for a mesh; photos are sampled in turn");
   if (!a.mesh.empty() && (!a.photos.masks_dir.empty() || !a.photos.saliency_model.empty() ||
                           !a.photos.directions.empty() || !a.depth_estimator.empty()))
     fail("--masks, --saliency-model, --direction and --depth-estimator are for --images");
@@ -104,32 +105,16 @@ void run(const LearnArgs& a) {
   t.quiet = a.quiet;
   if (!a.resume && a.depth_model.empty()) fail("--depth-model is required");
   if (a.mesh.empty()) return run_photos(a, config, t, steps);
-  // The mesh first: an untextured mesh fails before seconds of model loading.
-  TexturedMesh source = load_textured_mesh(a.mesh, MeshLoadOptions{a.up, true, a.allow_external_files});
-  ConceptTrainer trainer(config, t);
-
-  DatasetOptions d;
-  d.images_per_direction = config.transfer.dataset_images_per_direction;
-  d.seed = trainer.seed();  // on --resume the concept's seed: the same images as before
-  d.latent_size = static_cast<int>(config.transfer.dataset_image_size / trainer.vae_downsample_factor());
-  const ConceptDataset dataset(std::move(source), config, d);
-  const std::uint64_t order_seed = splitmix64(trainer.seed() ^ 0x5eedull);
-  // Step k trains on a pseudo-random image of the set, a pure function of (seed, k).
-  const ExampleSource examples = [&](std::int64_t k) {
-    const int index = static_cast<int>(splitmix64(order_seed + static_cast<std::uint64_t>(k)) % static_cast<std::uint64_t>(dataset.size()));
-    TrainingSample s = dataset.sample(index);
-    return TrainExample{std::move(s.image), std::move(s.depth), s.direction_word};
-  };
-  if (!a.quiet)
-    std::fprintf(stderr, "learn: %d images (%d per direction), tokens", dataset.size(), dataset.images_per_direction());
-  if (!a.quiet) {
-    for (const auto& tok : trainer.tokens()) std::fprintf(stderr, " %s", tok.c_str());
-    std::fprintf(stderr, ", from step %lld to %lld\n", static_cast<long long>(trainer.steps_done()), steps);
-  }
-  const TrainReport r = trainer.train(examples, steps);
-  record_training_report(a.out, dataset, r, a.quiet);  // losses.json, contact sheet, report.html
+  MeshLearnRequest request;
+  request.mesh = a.mesh;
+  request.load = MeshLoadOptions{a.up, true, a.allow_external_files};
+  request.config = config;
+  request.steps = steps;
+  request.trainer = t;
+  const TrainReport r = learn_from_mesh(request).report;
   if (r.interrupted) {
-    std::fprintf(stderr, "learn: interrupted at step %lld; continue with --resume\n", static_cast<long long>(r.steps_done));
+    std::fprintf(stderr, "learn: interrupted at step %lld; continue with --resume\n",
+                 static_cast<long long>(r.steps_done));
     return;
   }
   std::printf("%s\n", a.out.c_str());

@@ -8,10 +8,10 @@
 
 #include "cli/network_commands.h"
 #include "cli/registry.h"
-#include "diffusion/runtime.h"
-#include "diffusion/tiny_autoencoder.h"
-#include "diffusion/tiny_model.h"
-#include "diffusion/tiny_vision_models.h"
+#include "nn/diffusion/runtime.h"
+#include "nn/diffusion/tiny_autoencoder.h"
+#include "nn/diffusion/tiny_model.h"
+#include "nn/diffusion/tiny_vision_models.h"
 
 namespace texture::cli {
 namespace {

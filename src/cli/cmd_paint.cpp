@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 
 #include "cli/paint_options.h"
 #include "cli/network_commands.h"
@@ -9,9 +10,10 @@
 #include "cli/run_state.h"
 #include "core/error.h"
 #include "core/interrupt.h"
-#include "diffusion/runtime.h"
+#include "nn/diffusion/runtime.h"
 #include "nn/diffusion_generator.h"
 #include "pipeline/paint_run.h"
+#include "pipeline/planned_runs.h"
 
 namespace fs = std::filesystem;
 
@@ -41,13 +43,13 @@ void print_outcome(const PaintOutcome& outcome, const DiffusionViewGenerator& ge
 void run(PaintCliOptions o, const GivenFlags& given, const std::vector<std::string>& command_line) {
   install_interrupt_handler();
   RunPlan plan = plan_run(o, given, command_line, "paint");  // fills o from RUN/run.json on --resume
-  const RunFolder& run = plan.run;
-  const PreparedMesh mesh = prepare_mesh(o.mesh, MeshLoadOptions{o.up, false, o.allow_external_files}, run.config,
-                                         paint_uv_policy(run.config, o.unwrap));
-  DiffusionViewGenerator generator(run.config, diffusion_model_paths(o));
-  if (!o.quiet) std::fprintf(stderr, "%s", generator.describe().c_str());
-  record_run(plan);  // RUN/run.json, before the first view
-  print_outcome(run_paint_job(mesh, run.config, paint_job(o, run), generator), generator, run.dir, o.quiet);
+  std::unique_ptr<DiffusionViewGenerator> generator;
+  const GeneratorLoader load = diffusion_generator_loader(generator);
+  RunHooks hooks;
+  if (!o.quiet)
+    hooks.on_models_loaded = [](const ViewGenerator& g) { std::fprintf(stderr, "%s", g.describe().c_str()); };
+  const PaintOutcome outcome = run_planned_paint(o, plan, load, hooks);
+  print_outcome(outcome, *generator, plan.run.dir, o.quiet);
 }
 
 void setup(CLI::App& app) {

@@ -5,7 +5,7 @@
 #include <cstdlib>
 
 #include "cli/registry.h"
-#include "paint_adam/projection_adam.h"
+#include "nn/adam/projection_adam.h"
 
 namespace texture::cli {
 

@@ -3,8 +3,8 @@
 #include <cstdio>
 
 #include "core/error.h"
-#include "diffusion/depth_estimator.h"
-#include "diffusion/saliency.h"
+#include "nn/diffusion/depth_estimator.h"
+#include "nn/diffusion/saliency.h"
 
 namespace texture::cli {
 namespace {

@@ -132,7 +132,7 @@ struct TransferConfig {
   float dataset_upper_fraction = 0.7f;     // upper hemisphere (polar < 90) with this probability
   int dataset_image_size = 512;            // the square training image (the crop, resized)
   int dataset_render_size = 640;           // side of the render the crop is taken from
-  // Training (DreamBooth of the depth UNet + the new token rows; transfer/trainer.h).
+  // Training (DreamBooth of the depth UNet + the new token rows; nn/training/trainer.h).
   float learning_rate = 5e-6f;          // AdamW, UNet and token rows alike
   float weight_decay = 1e-2f;           // AdamW's decoupled weight decay
   float max_grad_norm = 1.0f;           // gradient clipping over all trained parameters
@@ -179,7 +179,7 @@ struct CoverageConfig {
 // Speed-ups with the same weights (issue 23, not in the paper; `texture paint --fast`).
 // DeepCache (Ma et al., CVPR 2024): a full UNet pass every cache_interval steps, the cached
 // steps run only the shallow branch cache_branch (the authors' cache_branch_id: up block
-// cache_branch / 3 from the top, layer cache_branch % 3; diffusion/deep_cache.h). vae: "full"
+// cache_branch / 3 from the top, layer cache_branch % 3; nn/diffusion/deep_cache.h). vae: "full"
 // (the SD VAE) or "tiny" (TAESD, madebyollin/taesd, for every encode and decode).
 struct DiffusionConfig {
   int cache_interval = 1;    // 1 = off (the paper's method)

@@ -12,21 +12,21 @@
 #include "core/file_util.h"
 #include "core/seed_mix.h"
 #include "core/stopwatch.h"
-#include "diffusion/clip_text.h"
-#include "diffusion/concept.h"
-#include "diffusion/deep_cache.h"
-#include "diffusion/image_tensor.h"
-#include "diffusion/runtime.h"
-#include "diffusion/schedulers.h"
-#include "diffusion/texture_sampler.h"
-#include "diffusion/tiny_autoencoder.h"
-#include "diffusion/unet.h"
-#include "diffusion/vae.h"
-#include "diffusion/weights.h"
+#include "nn/diffusion/clip_text.h"
+#include "nn/diffusion/concept.h"
+#include "nn/diffusion/deep_cache.h"
+#include "nn/diffusion/image_tensor.h"
+#include "nn/diffusion/runtime.h"
+#include "nn/diffusion/schedulers.h"
+#include "nn/diffusion/texture_sampler.h"
+#include "nn/diffusion/tiny_autoencoder.h"
+#include "nn/diffusion/unet.h"
+#include "nn/diffusion/vae.h"
+#include "nn/diffusion/weights.h"
 #include "models/model_folder.h"
 #include "models/tokenizer.h"
 #include "paint/depth_prep.h"
-#include "paint_adam/projection_adam.h"
+#include "nn/adam/projection_adam.h"
 
 namespace fs = std::filesystem;
 
@@ -76,7 +76,7 @@ struct DiffusionViewGenerator::Impl {
   TinyAutoencoder tiny_vae{nullptr};  // diffusion.vae "tiny": replaces `vae`, which is not loaded
   std::string tiny_vae_dir;
   SchedulerConfig folder_scheduler_config, scheduler_config;  // as in the folder; with the config's class
-  std::map<std::string, at::Tensor> embeddings;  // by negative and view prompt
+  std::map<std::string, at::Tensor> embeddings;               // by negative and view prompt
   std::optional<Concept> learned;
   std::map<std::string, double> seconds;
 
@@ -237,6 +237,13 @@ Image DiffusionViewGenerator::generate(const ViewDiffusionInput& input, const st
   m.seconds["unet_cached"] += r.cached_unet_seconds;
   m.seconds["sampling_other"] += total - r.denoise_seconds - r.vae_seconds;
   return tensor_to_image(r.target_rgb);
+}
+
+GeneratorLoader diffusion_generator_loader(std::unique_ptr<DiffusionViewGenerator>& slot) {
+  return [&slot](const MethodConfig& config, const DiffusionModelPaths& paths) -> ViewGenerator& {
+    slot = std::make_unique<DiffusionViewGenerator>(config, paths);
+    return *slot;
+  };
 }
 
 }  // namespace texture

@@ -1,7 +1,7 @@
 // The diffusion half of a painting view (METHOD.md s4.4) on Stable Diffusion 2: loads the
 // depth model (UNet, VAE, text encoder, tokenizer, scheduler) and the inpainting UNet once,
 // encodes "{prompt}, {direction} view" once per direction, and runs TEXTure's sampling loop
-// (diffusion/texture_sampler.h) per view. libtorch stays behind the pimpl.
+// (nn/diffusion/texture_sampler.h) per view. libtorch stays behind the pimpl.
 #pragma once
 
 #include <map>
@@ -10,21 +10,10 @@
 
 #include "core/method_config.h"
 #include "pipeline/painter.h"
+#include "pipeline/planned_runs.h"
+#include "pipeline/run_models.h"
 
 namespace texture {
-
-struct DiffusionModelPaths {
-  std::string depth_model;    // diffusers folder or Hugging Face repo id (resolved offline)
-  std::string inpaint_model;  // "" = no inpainting UNet (the first view never needs it)
-  // A concept folder from `texture learn` ("" = none): its tokens join the tokenizer and the
-  // text encoder, and its fine-tuned UNet replaces the depth UNet (the inpainting UNet stays
-  // stock). A prompt with "<D_v>" gets the view's direction token there instead of the
-  // ", {direction} view" suffix.
-  std::string concept_dir;
-  // The tiny autoencoder (--tiny-vae), used when diffusion.vae is "tiny": a folder or repo id;
-  // "" = madebyollin/taesd from the Hugging Face cache.
-  std::string tiny_vae;
-};
 
 // The config needs the inpainting UNet (a mode that inpaints, with more than one view).
 bool needs_inpainting_model(const MethodConfig& config);
@@ -42,7 +31,7 @@ class DiffusionViewGenerator : public ViewGenerator {
   void use_config(const MethodConfig& config);
 
   // One line per loaded model: path, parameters, size, dtype.
-  std::string describe() const;
+  std::string describe() const override;
   // Wall seconds so far by part: "load", "text_encoder", "unet_loop" (the UNet calls with
   // blending and scheduler steps), "vae" (encodes + decodes), "sampling_other" (crop
   // tensors, depth preparation, noise draws); of unet_loop, "unet_full" and "unet_cached" (the
@@ -53,5 +42,9 @@ class DiffusionViewGenerator : public ViewGenerator {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// The loader a planned run (pipeline/planned_runs.h) asks for its models with: it loads them
+// into `slot`, which keeps them (for the caller's summary of the run) until it is reset.
+GeneratorLoader diffusion_generator_loader(std::unique_ptr<DiffusionViewGenerator>& slot);
 
 }  // namespace texture

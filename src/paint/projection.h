@@ -4,9 +4,9 @@
 //      eroded object, strict mode) and the in-place z-cache update max(cache, z);
 //   2. the fit of the texture (masked rgb MSE) and of the meta texture (z cache), by one of
 //      two solvers with the same loss:
-//        "adam"   -- the reference's 200 Adam steps through grid_sample (paint_adam/projection_adam.h,
+//        "adam"   -- the reference's 200 Adam steps through grid_sample (nn/adam/projection_adam.h,
 //                    libtorch autograd), for parity; paint itself is torch-free, so that
-//                    solver is installed at run time by code that links paint_adam;
+//                    solver is installed at run time by code that links nn;
 //        "direct" -- this project's default: for a fixed rasterisation the render is linear in
 //                    the texels, so the minimiser solves the normal equations (B'WB) x = B'W t;
 //   3. the renders the caller continues with.
@@ -132,7 +132,7 @@ ProjectionResult project_back(const ProjectBackInputs& in, Image& z_cache, Image
                               const ProjectionConfig& cfg, ProjectionMask* mask_out = nullptr);
 
 // The "adam" solver of project_back. It needs libtorch, which the paint layer must not link
-// (the torch-free `texture` binary projects with paint), so it lives in paint_adam, whose
+// (the torch-free `texture` binary projects with paint), so it lives in nn (nn/adam/), whose
 // install_adam_projection() sets it here. Without it, project_back with solver "adam" fails;
 // `texture project` asks adam_projection_available() first and runs in texture-nn instead.
 using AdamProjectionSolver = ProjectionResult (*)(const ProjectionProblem& p, Image& texture, Image& meta_texture,

@@ -50,6 +50,8 @@ class ViewGenerator {
   // Wall seconds so far by part of the generator (summary.json's "diffusion_parts"); empty
   // when the generator does not split its time.
   virtual std::map<std::string, double> seconds_by_part() const { return {}; }
+  // One line per loaded model (the CLI prints it before the first view); "" when there is none.
+  virtual std::string describe() const { return {}; }
 };
 
 // The state that survives between views (and in checkpoints).

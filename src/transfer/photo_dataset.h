@@ -6,8 +6,8 @@
 // estimator at the latent size. docs/TRANSFER.md "From photos" describes every choice; the
 // numbers are MethodConfig::transfer photo_*.
 //
-// No libtorch here: the networks come in as callbacks (diffusion/depth_estimator.h and
-// diffusion/saliency.h in the CLI, fakes in the tests).
+// No libtorch here: the networks come in as callbacks (nn/diffusion/depth_estimator.h and
+// nn/diffusion/saliency.h in the CLI, fakes in the tests).
 //
 // Sample k is a pure function of (seed, k): photo k mod N, every draw from a stream seeded by
 // (seed, k). Training step k trains on sample k, so `texture dataset --images` writes exactly

@@ -6,8 +6,8 @@
 #include <torch/utils.h>
 
 #include "core/error.h"
-#include "diffusion/attention.h"
-#include "diffusion/runtime.h"
+#include "nn/diffusion/attention.h"
+#include "nn/diffusion/runtime.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {

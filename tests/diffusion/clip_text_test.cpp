@@ -1,14 +1,14 @@
 // CLIPTextModel against the clip_text_gelu / clip_text_quick_gelu fixtures (transformers 4.36):
 // last_hidden_state, every hidden state and the pooler within the fixture's tolerances, the
 // float64 twins to ~1e-10 in float64, and bf16 running.
-#include "diffusion/clip_text.h"
+#include "nn/diffusion/clip_text.h"
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 #include <torch/utils.h>
 
 #include "core/error.h"
-#include "diffusion/case_file.h"
+#include "nn/tools/case_file.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {

@@ -15,15 +15,15 @@
 #include <torch/utils.h>
 
 #include "core/error.h"
-#include "diffusion/autocast_kernels.h"
-#include "diffusion/checkpointing.h"
-#include "diffusion/clip_text.h"
-#include "diffusion/concept.h"
-#include "diffusion/runtime.h"
-#include "diffusion/tiny_model.h"
+#include "nn/diffusion/autocast_kernels.h"
+#include "nn/diffusion/checkpointing.h"
+#include "nn/diffusion/clip_text.h"
+#include "nn/diffusion/concept.h"
+#include "nn/diffusion/runtime.h"
+#include "nn/diffusion/tiny_model.h"
 #include "models/tokenizer.h"
-#include "diffusion/torch_compat.h"
-#include "diffusion/unet.h"
+#include "nn/diffusion/torch_compat.h"
+#include "nn/diffusion/unet.h"
 #include "io/safetensors.h"
 #include "support/test_support.h"
 

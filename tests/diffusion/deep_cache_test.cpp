@@ -1,11 +1,11 @@
-// DeepCache feature caching (diffusion/deep_cache.h) against the authors' DeepCacheSDHelper
+// DeepCache feature caching (nn/diffusion/deep_cache.h) against the authors' DeepCacheSDHelper
 // (tests/fixtures/deepcache, scripts/fixtures/deepcache_fixtures.py): img2img loops with the
 // depth and the inpainting UNet for several intervals and branches, and TEXTure's sampling loop
 // (keep-region blending, checkerboard, interleaved inpainting steps). Each fixture also holds
 // the uncached rollout, which differs from the cached one by far more than the tolerance, so
 // these tests fail when the cache is not used. Plus: interval 1 is bit-identical to no cache,
 // and a cached step never touches the deep blocks' weights (they are NaN-poisoned).
-#include "diffusion/deep_cache.h"
+#include "nn/diffusion/deep_cache.h"
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
@@ -17,13 +17,13 @@
 
 #include "core/error.h"
 #include "core/method_config.h"
-#include "diffusion/case_file.h"
-#include "diffusion/depth2img.h"
-#include "diffusion/runtime.h"
-#include "diffusion/schedulers.h"
-#include "diffusion/texture_sampler.h"
-#include "diffusion/unet.h"
-#include "diffusion/vae.h"
+#include "nn/tools/case_file.h"
+#include "nn/diffusion/depth2img.h"
+#include "nn/diffusion/runtime.h"
+#include "nn/diffusion/schedulers.h"
+#include "nn/diffusion/texture_sampler.h"
+#include "nn/diffusion/unet.h"
+#include "nn/diffusion/vae.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {

@@ -1,15 +1,15 @@
 // The depth2img pipeline against pipeline_depth2img/ (strength 1 and 0.8): every output and
 // intermediate within the fixture's tolerance, the timesteps exactly; and the loop's hooks.
-#include "diffusion/case_inputs.h"
-#include "diffusion/depth2img.h"
+#include "nn/tools/case_inputs.h"
+#include "nn/diffusion/depth2img.h"
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 #include <torch/utils.h>
 
 #include "core/error.h"
-#include "diffusion/case_file.h"
-#include "diffusion/runtime.h"
+#include "nn/tools/case_file.h"
+#include "nn/diffusion/runtime.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {

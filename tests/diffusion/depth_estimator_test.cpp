@@ -10,9 +10,9 @@
 #include <ATen/ATen.h>
 
 #include "core/error.h"
-#include "diffusion/case_file.h"
-#include "diffusion/depth_estimator.h"
-#include "diffusion/photo_networks.h"
+#include "nn/tools/case_file.h"
+#include "nn/diffusion/depth_estimator.h"
+#include "nn/diffusion/photo_networks.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {

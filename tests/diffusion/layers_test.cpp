@@ -6,8 +6,8 @@
 #include <ATen/ATen.h>
 #include <torch/utils.h>
 
-#include "diffusion/layers.h"
-#include "diffusion/runtime.h"
+#include "nn/diffusion/layers.h"
+#include "nn/diffusion/runtime.h"
 
 namespace texture::diffusion {
 namespace {

@@ -1,7 +1,7 @@
 // Schedulers against tests/fixtures/reference/schedulers: the float32 beta schedule, add_noise,
 // DDIM / PNDM / DPM-Solver++ rollouts (whole sequences, since PNDM and DPM keep a history),
 // DPM's sigmas, and the two JSON tables (timestep spacings, img2img start timesteps).
-#include "diffusion/schedulers.h"
+#include "nn/diffusion/schedulers.h"
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
@@ -9,7 +9,7 @@
 
 #include "core/error.h"
 #include "core/file_util.h"
-#include "diffusion/case_file.h"
+#include "nn/tools/case_file.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {

@@ -1,16 +1,16 @@
 // TEXTure's img2img_step (issue 9) against texture/img2img: the first view (depth UNet only)
 // and a later view (checkerboard + 9 inpainting iterations). Traces exactly; latents,
 // target_rgb and intermediates within the fixture's tolerances. 51 UNet calls at 32x32 each.
-#include "diffusion/case_inputs.h"
-#include "diffusion/texture_sampler.h"
+#include "nn/tools/case_inputs.h"
+#include "nn/diffusion/texture_sampler.h"
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 #include <torch/utils.h>
 
 #include "core/error.h"
-#include "diffusion/case_file.h"
-#include "diffusion/runtime.h"
+#include "nn/tools/case_file.h"
+#include "nn/diffusion/runtime.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {

@@ -1,7 +1,7 @@
 // The tiny autoencoder (TAESD, diffusers AutoencoderTiny) against diffusers on a small config
 // (tests/fixtures/deepcache/taesd, taesd_case.safetensors), the random-weight folders of
 // make-tiny-model --kind taesd, and its use by TEXTure's sampler for every encode and decode.
-#include "diffusion/tiny_autoencoder.h"
+#include "nn/diffusion/tiny_autoencoder.h"
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
@@ -11,11 +11,11 @@
 #include <fstream>
 
 #include "core/error.h"
-#include "diffusion/case_file.h"
-#include "diffusion/runtime.h"
-#include "diffusion/schedulers.h"
-#include "diffusion/texture_sampler.h"
-#include "diffusion/unet.h"
+#include "nn/tools/case_file.h"
+#include "nn/diffusion/runtime.h"
+#include "nn/diffusion/schedulers.h"
+#include "nn/diffusion/texture_sampler.h"
+#include "nn/diffusion/unet.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {

@@ -11,12 +11,12 @@
 #include <torch/utils.h>
 
 #include "core/error.h"
-#include "diffusion/clip_text.h"
-#include "diffusion/runtime.h"
-#include "diffusion/tiny_model.h"
+#include "nn/diffusion/clip_text.h"
+#include "nn/diffusion/runtime.h"
+#include "nn/diffusion/tiny_model.h"
 #include "models/tokenizer.h"
-#include "diffusion/unet.h"
-#include "diffusion/vae.h"
+#include "nn/diffusion/unet.h"
+#include "nn/diffusion/vae.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {

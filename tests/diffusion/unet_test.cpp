@@ -11,9 +11,9 @@
 #include <torch/utils.h>
 
 #include "core/error.h"
-#include "diffusion/case_file.h"
-#include "diffusion/runtime.h"
-#include "diffusion/unet.h"
+#include "nn/tools/case_file.h"
+#include "nn/diffusion/runtime.h"
+#include "nn/diffusion/unet.h"
 #include "support/test_support.h"
 
 namespace texture::diffusion {

@@ -8,10 +8,10 @@
 #include <torch/utils.h>
 
 #include "core/error.h"
-#include "diffusion/case_file.h"
-#include "diffusion/runtime.h"
-#include "diffusion/vae.h"
-#include "diffusion/weights.h"
+#include "nn/tools/case_file.h"
+#include "nn/diffusion/runtime.h"
+#include "nn/diffusion/vae.h"
+#include "nn/diffusion/weights.h"
 #include "io/safetensors.h"
 #include "support/test_support.h"
 

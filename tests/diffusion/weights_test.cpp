@@ -9,8 +9,8 @@
 #include <torch/utils.h>
 
 #include "core/error.h"
-#include "diffusion/layers.h"
-#include "diffusion/weights.h"
+#include "nn/diffusion/layers.h"
+#include "nn/diffusion/weights.h"
 #include "io/safetensors.h"
 #include "support/test_support.h"
 

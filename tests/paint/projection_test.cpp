@@ -7,7 +7,7 @@
 
 #include "core/error.h"
 #include "paint/projection.h"
-#include "paint_adam/projection_adam.h"
+#include "nn/adam/projection_adam.h"
 #include "paint/texel_taps.h"
 
 namespace texture {

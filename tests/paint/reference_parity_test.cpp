@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
-#include "paint_adam/reference_case.h"
+#include "nn/tools/reference_case.h"
 #include "paint/parity_compare.h"
 
 namespace texture {

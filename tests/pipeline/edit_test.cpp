@@ -8,7 +8,7 @@
 #include <cstdio>
 
 #include "support/test_images.h"
-#include "diffusion/runtime.h"
+#include "nn/diffusion/runtime.h"
 #include "image/ops.h"
 #include "nn/diffusion_generator.h"
 #include "pipeline/painter.h"

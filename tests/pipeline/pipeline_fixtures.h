@@ -8,7 +8,7 @@
 #include <string>
 
 #include "core/method_config.h"
-#include "diffusion/tiny_model.h"
+#include "nn/diffusion/tiny_model.h"
 #include "geometry/mesh.h"
 #include "geometry/procedural_meshes.h"
 #include "support/test_support.h"

@@ -10,14 +10,14 @@
 #include <torch/utils.h>
 
 #include "core/error.h"
-#include "diffusion/clip_text.h"
-#include "diffusion/concept.h"
+#include "nn/diffusion/clip_text.h"
+#include "nn/diffusion/concept.h"
 #include "models/model_folder.h"
 #include "models/tokenizer.h"
-#include "diffusion/torch_compat.h"
-#include "diffusion/unet.h"
+#include "nn/diffusion/torch_compat.h"
+#include "nn/diffusion/unet.h"
 #include "pipeline/pipeline_fixtures.h"
-#include "transfer/trainer.h"
+#include "nn/training/trainer.h"
 
 namespace texture {
 namespace {

@@ -150,8 +150,9 @@ TEST(LibraryLearn, LearnsWhatTextureLearnLearnsWithStopAndResume) {
     EXPECT_EQ(test::read_text(dir / "api" / f), test::read_text(dir / "cli" / f)) << f;
   EXPECT_TRUE(fs::is_regular_file(dir / "api" / "report.html"));
 
-  EXPECT_THROW(api::learn((dir / "missing.obj").string(), (dir / "api3").string(), api::LearnSettings{}),
-               std::runtime_error);
+  api::LearnSettings fresh = s;  // a new concept, so that the missing mesh is what fails
+  fresh.resume = false;
+  EXPECT_THROW(api::learn((dir / "missing.obj").string(), (dir / "api3").string(), fresh), std::runtime_error);
 }
 
 }  // namespace

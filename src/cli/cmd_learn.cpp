@@ -28,6 +28,7 @@ namespace {
 struct LearnArgs {
   std::string mesh, out, depth_model, config_file, init_word, dtype = "fp32", device = "auto", up = "y";
   std::optional<long long> steps;
+  std::optional<std::string> optimizer;
   std::optional<int> images_per_direction, image_size;
   long long seed = 0;
   long long checkpoint_every = 500;
@@ -63,7 +64,8 @@ void run_photos(const LearnArgs& a, const MethodConfig& config, TrainerOptions t
   if (!a.quiet) {
     std::fprintf(stderr, "learn: %d photos, tokens", dataset.photo_count());
     for (const auto& tok : trainer.tokens()) std::fprintf(stderr, " %s", tok.c_str());
-    std::fprintf(stderr, ", from step %lld to %lld\n", static_cast<long long>(trainer.steps_done()), steps);
+    std::fprintf(stderr, ", from step %lld to %lld, optimizer %s\n", static_cast<long long>(trainer.steps_done()), steps,
+                 trainer.optimizer().c_str());
   }
   const TrainReport r = trainer.train(examples, steps);
   record_training_report(a.out, dataset, r, a.quiet);  // losses.json, the photos' sheet, report.html
@@ -80,6 +82,7 @@ void run(const LearnArgs& a) {
   diffusion::init_torch_runtime(a.threads);
   MethodConfig config = a.config_file.empty() ? MethodConfig() : load_method_config(a.config_file);
   if (!a.init_word.empty()) config.transfer.init_word = a.init_word;
+  if (a.optimizer) config.transfer.optimizer = *a.optimizer;
   if (a.images_per_direction) config.transfer.dataset_images_per_direction = *a.images_per_direction;
   if (a.image_size) config.transfer.dataset_image_size = *a.image_size;
   if (a.seed < 0) fail("--seed must be non-negative");
@@ -150,6 +153,10 @@ void setup(CLI::App& app) {
   cmd->add_option("--dtype", a->dtype, "Compute dtype: fp32 | bf16 (CPU autocast) | fp16 (CUDA autocast) | auto")
       ->capture_default_str();
   cmd->add_option("--device", a->device, "auto | cpu | cuda")->capture_default_str();
+  cmd->add_option("--optimizer", a->optimizer,
+                  "transfer.optimizer: auto (adamw8bit on the CPU) | adamw (the reference's, float32 moments) | "
+                  "adamw8bit (8-bit block-wise moments, a quarter of the memory); --resume keeps the concept's")
+      ->check(CLI::IsMember({"auto", "adamw", "adamw8bit"}));
   cmd->add_flag("--gradient-checkpointing", a->gradient_checkpointing,
                 "Recompute UNet block activations in the backward pass (less memory, ~1 more forward)");
   cmd->add_option("--config", a->config_file, "Config file (JSON or YAML) with MethodConfig keys");

@@ -133,6 +133,7 @@ void visit(TransferConfig& c, Visit&& f) {
   f("learning_rate", c.learning_rate);
   f("weight_decay", c.weight_decay);
   f("max_grad_norm", c.max_grad_norm);
+  f("optimizer", c.optimizer);
   f("train_batch_size", c.train_batch_size);
   f("max_train_steps", c.max_train_steps);
   f("texture_token", c.texture_token);

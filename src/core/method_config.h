@@ -136,6 +136,10 @@ struct TransferConfig {
   float learning_rate = 5e-6f;          // AdamW, UNet and token rows alike
   float weight_decay = 1e-2f;           // AdamW's decoupled weight decay
   float max_grad_norm = 1.0f;           // gradient clipping over all trained parameters
+  // The optimizer's state: "adamw" (the reference's torch AdamW, float32 moments, 8 bytes per
+  // parameter), "adamw8bit" (the same update with 8-bit block-wise moments, Dettmers et al.
+  // 2022: 2 bytes per parameter; CPU only) or "auto" (adamw8bit on the CPU, adamw on CUDA).
+  std::string optimizer = "auto";
   int train_batch_size = 1;             // the paper's batch; the trainer runs batch 1
   int max_train_steps = 10000;          // the reference's training length
   std::string texture_token = "<S_texture>";  // the concept token S; view tokens are <front> ...

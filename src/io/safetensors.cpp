@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fcntl.h>
 #include <limits>
 #include <sys/mman.h>
@@ -364,12 +366,21 @@ const TensorView& SafetensorsFile::get(const std::string& name) const {
 
 void SafetensorsWriter::add(const std::string& name, DType dtype, const std::vector<std::int64_t>& shape,
                             const void* data, std::size_t nbytes) {
+  add_view(name, dtype, shape, data, nbytes);
+  Entry& e = entries_[name];
+  const auto* p = static_cast<const std::uint8_t*>(data);
+  e.owned.assign(p, p + nbytes);
+  e.data = nullptr;  // write() reads `owned` (a copied writer stays valid)
+}
+
+void SafetensorsWriter::add_view(const std::string& name, DType dtype, const std::vector<std::int64_t>& shape,
+                                 const void* data, std::size_t nbytes) {
   if (name.empty() || name == "__metadata__") fail("safetensors writer: invalid tensor name '" + name + "'");
   Entry e;
   e.dtype = dtype;
   e.shape = checked_shape(name, shape, dtype_size(dtype), nbytes);
-  const auto* p = static_cast<const std::uint8_t*>(data);
-  e.bytes.assign(p, p + nbytes);
+  e.data = static_cast<const std::uint8_t*>(data);
+  e.nbytes = nbytes;
   entries_[name] = std::move(e);
 }
 
@@ -404,20 +415,28 @@ void SafetensorsWriter::write(const std::string& path) const {
     json shape = json::array();
     for (auto d : e.shape) shape.push_back(d);
     header += json(name).dump() + ":{\"dtype\":\"" + dtype_name(e.dtype) + "\",\"shape\":" + shape.dump() +
-              ",\"data_offsets\":[" + std::to_string(offset) + "," + std::to_string(offset + e.bytes.size()) +
+              ",\"data_offsets\":[" + std::to_string(offset) + "," + std::to_string(offset + e.nbytes) +
               "]}";
-    offset += e.bytes.size();
+    offset += e.nbytes;
   }
   header += "}";
   while (header.size() % 8 != 0) header += ' ';
 
-  std::vector<std::uint8_t> out;
-  out.reserve(8 + header.size() + offset);
+  std::uint8_t length[8];
   const std::uint64_t n = header.size();
-  for (int i = 0; i < 8; ++i) out.push_back(static_cast<std::uint8_t>(n >> (8 * i)));
-  out.insert(out.end(), header.begin(), header.end());
-  for (const auto& [name, e] : entries_) out.insert(out.end(), e.bytes.begin(), e.bytes.end());
-  write_file_atomically(path, out.data(), out.size());
+  for (int i = 0; i < 8; ++i) length[i] = static_cast<std::uint8_t>(n >> (8 * i));
+  write_atomically(path, [&](const std::filesystem::path& tmp) {
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f) fail_file(path, std::string("cannot write: ") + std::strerror(errno));
+    bool ok = std::fwrite(length, 1, 8, f) == 8 && std::fwrite(header.data(), 1, header.size(), f) == header.size();
+    for (const auto& entry : entries_) {
+      const Entry& e = entry.second;
+      const std::uint8_t* bytes = e.data ? e.data : e.owned.data();
+      ok = ok && (e.nbytes == 0 || std::fwrite(bytes, 1, e.nbytes, f) == e.nbytes);
+    }
+    const bool closed = std::fclose(f) == 0;
+    if (!ok || !closed) fail_file(path, "write failed (disk full?)");
+  });
 }
 
 }  // namespace texture

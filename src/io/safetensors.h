@@ -59,11 +59,17 @@ class SafetensorsFile {
 };
 
 // Collects tensors and writes them atomically in one file (tensors sorted by name, header
-// padded with spaces to a multiple of 8, as the reference implementation does).
+// padded with spaces to a multiple of 8, as the reference implementation does). write()
+// streams the header and then each tensor's bytes to the file: nothing is assembled in memory.
 class SafetensorsWriter {
  public:
+  // Copies the bytes.
   void add(const std::string& name, DType dtype, const std::vector<std::int64_t>& shape, const void* data,
            std::size_t nbytes);
+  // Does not copy: the bytes are read by write(), so they must stay alive and unchanged until
+  // then. For multi-gigabyte weights and optimizer states, which a copy would double.
+  void add_view(const std::string& name, DType dtype, const std::vector<std::int64_t>& shape, const void* data,
+                std::size_t nbytes);
   void add_f32(const std::string& name, const std::vector<std::int64_t>& shape, const std::vector<float>& values);
   void add_i64(const std::string& name, const std::vector<std::int64_t>& shape,
                const std::vector<std::int64_t>& values);
@@ -76,7 +82,9 @@ class SafetensorsWriter {
   struct Entry {
     DType dtype;
     std::vector<std::int64_t> shape;
-    std::vector<std::uint8_t> bytes;
+    std::vector<std::uint8_t> owned;     // add()'s copy
+    const std::uint8_t* data = nullptr;  // add_view()'s bytes; nullptr for a copy
+    std::size_t nbytes = 0;
   };
   std::map<std::string, Entry> entries_;
   std::map<std::string, std::string> metadata_;

@@ -54,6 +54,25 @@ TEST(LearnCli, UntexturedMeshIsAOneLineError) {
   EXPECT_FALSE(fs::exists(dir / "c"));
 }
 
+// --optimizer adamw: the reference's torch AdamW, its state in optimizer.pt; an unknown one is refused.
+TEST(LearnCli, OptimizerFlag) {
+  const auto dir = test::temp_dir("learn_cli_optimizer");
+  const Image texture = checker_texture();
+  save_obj((dir / "source.obj").string(), uv_sphere(8, 16), &texture);
+  const std::string learn = "learn " + shell_quote((dir / "source.obj").string()) + depth_model_arg() +
+                            " --images-per-direction 1 --steps 1 -q --config " +
+                            shell_quote(small_learn_config(dir).string());
+  const auto r = test::run_cli(learn + " -o " + shell_quote((dir / "c").string()) + " --optimizer adamw", 300);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::is_regular_file(dir / "c" / "training" / "optimizer.pt"));
+  EXPECT_FALSE(fs::exists(dir / "c" / "training" / "optimizer.safetensors"));
+  EXPECT_EQ(nlohmann::json::parse(test::read_text(dir / "c" / "training" / "state.json"))["optimizer"], "adamw");
+  const auto bad = test::run_cli(learn + " -o " + shell_quote((dir / "d").string()) + " --optimizer sgd");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("--optimizer"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "d"));
+}
+
 TEST(LearnCli, LearnsAConceptAndPaintsAnotherMeshWithIt) {
   const auto dir = test::temp_dir("learn_cli_concept");
   const Image texture = checker_texture();
@@ -65,8 +84,11 @@ TEST(LearnCli, LearnsAConceptAndPaintsAnotherMeshWithIt) {
   const auto r = test::run_cli(learn + " --steps 2", 300);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"concept.json", "learned_embeds.safetensors", "unet/config.json",
-                        "unet/diffusion_pytorch_model.safetensors", "training/optimizer.pt", "training/state.json"})
+                        "unet/diffusion_pytorch_model.safetensors", "training/optimizer.safetensors",
+                        "training/state.json"})
     EXPECT_TRUE(fs::is_regular_file(learned / f)) << f;
+  // The CPU default: AdamW with 8-bit moments, recorded for --resume.
+  EXPECT_EQ(nlohmann::json::parse(test::read_text(learned / "training" / "state.json"))["optimizer"], "adamw8bit");
   // --resume continues to the new total.
   const auto resumed = test::run_cli("learn " + shell_quote((dir / "source.obj").string()) + " -o " +
                                          shell_quote(learned.string()) + " --resume --steps 3 -q --config " +

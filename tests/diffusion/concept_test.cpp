@@ -163,6 +163,16 @@ TEST(Concept, RoundTripsAndAppliesToTokenizerAndTextEncoder) {
   m2.training_steps = 9;
   save_concept(c.dir.string(), m2, c.embeddings, *c.unet);
   EXPECT_EQ(load_concept(c.dir.string()).manifest.training_steps, 9);
+
+  // A save that fails part-way (a full disk; here the training-state writer throws) leaves
+  // the concept as it was and no staging folder behind.
+  auto m3 = c.manifest;
+  m3.training_steps = 12;
+  EXPECT_THROW(save_concept(c.dir.string(), m3, c.embeddings, *c.unet,
+                            [](const std::string&) { fail("write failed (disk full?)"); }),
+               Error);
+  EXPECT_EQ(load_concept(c.dir.string()).manifest.training_steps, 9);
+  EXPECT_FALSE(fs::exists(c.dir.string() + ".tmp-" + std::to_string(::getpid())));
 }
 
 void expect_error(const std::function<void()>& f, const std::string& fragment) {

@@ -134,6 +134,34 @@ TEST(Safetensors, WriterRejectsInconsistentSizes) {
   EXPECT_THROW(w.add_f32("__metadata__", {1}, {1.f}), Error);
 }
 
+// add_view borrows the caller's bytes (the multi-gigabyte UNet is written without a copy): the
+// file is the same as with add()'s copy, and what it holds is the memory as it is at write().
+TEST(Safetensors, ViewsAreWrittenFromTheCallersMemory) {
+  const fs::path dir = test::temp_dir("safetensors_views");
+  std::vector<float> big(100000), small{1.f, 2.f, 3.f};
+  for (std::size_t i = 0; i < big.size(); ++i) big[i] = 0.5f * float(i);
+  SafetensorsWriter copied, viewed;
+  copied.add("big", DType::F32, {100000}, big.data(), big.size() * sizeof(float));
+  copied.add_f32("small", {3}, small);
+  viewed.add_view("big", DType::F32, {100000}, big.data(), big.size() * sizeof(float));
+  viewed.add_view("small", DType::F32, {3}, small.data(), small.size() * sizeof(float));
+  viewed.set_metadata("format", "pt");
+  copied.set_metadata("format", "pt");
+  copied.write((dir / "copied.safetensors").string());
+  viewed.write((dir / "viewed.safetensors").string());
+  std::ifstream a(dir / "copied.safetensors", std::ios::binary), b(dir / "viewed.safetensors", std::ios::binary);
+  const std::string bytes_a((std::istreambuf_iterator<char>(a)), {}), bytes_b((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_EQ(bytes_a, bytes_b);
+  EXPECT_GT(bytes_a.size(), 400000u);
+
+  big[7] = -1.f;  // after add_view, before write: the view sees it, the copy does not
+  viewed.write((dir / "viewed.safetensors").string());
+  copied.write((dir / "copied.safetensors").string());
+  EXPECT_EQ(SafetensorsFile::open((dir / "viewed.safetensors").string())->get("big").to_f32()[7], -1.f);
+  EXPECT_EQ(SafetensorsFile::open((dir / "copied.safetensors").string())->get("big").to_f32()[7], 3.5f);
+  EXPECT_THROW(viewed.add_view("x", DType::F32, {2}, small.data(), 4), Error);  // 2 floats are 8 bytes
+}
+
 TEST(Safetensors, WriteIsAtomicOverAnOldFile) {
   const fs::path p = test::temp_dir("safetensors_atomic") / "x.safetensors";
   SafetensorsWriter w;

@@ -155,6 +155,108 @@ TEST(ConceptTrainer, ResumeEqualsUninterrupted) {
   const auto pa = ua->named_parameters(), pb = ub->named_parameters();
   for (const auto& p : pa) EXPECT_TRUE(at::equal(p.value(), pb[p.key()])) << p.key();
   EXPECT_EQ(a.manifest.loss, b.manifest.loss);
+  // On the CPU the default optimizer is the 8-bit one, and its state is what was resumed.
+  EXPECT_EQ(second.optimizer(), "adamw8bit");
+  EXPECT_TRUE(fs::exists(root / "split" / "training" / "optimizer.safetensors"));
+  EXPECT_FALSE(fs::exists(root / "split" / "training" / "optimizer.pt"));
+}
+
+// transfer.optimizer adamw: torch's AdamW (the reference's), its state in optimizer.pt; a
+// resumed concept keeps the optimizer it was started with, whatever the config says now.
+TEST(ConceptTrainer, ReferenceAdamWResumesAndKeepsItsOptimizer) {
+  const auto examples = tiny_examples();
+  const auto source = [&](std::int64_t k) { return examples[static_cast<std::size_t>(k % 4)]; };
+  MethodConfig reference = fast_training_config();
+  reference.transfer.optimizer = "adamw";
+  const auto root = test::temp_dir("trainer_adamw");
+  {
+    ConceptTrainer whole(reference, options_for(root / "whole"));
+    EXPECT_EQ(whole.optimizer(), "adamw");
+    whole.train(source, 4);
+  }
+  {
+    ConceptTrainer eight(fast_training_config(), options_for(root / "eight"));
+    eight.train(source, 4);
+  }
+  {
+    ConceptTrainer first(reference, options_for(root / "split"));
+    first.train(source, 2);
+  }
+  EXPECT_TRUE(fs::exists(root / "split" / "training" / "optimizer.pt"));
+  auto o = options_for(root / "split");
+  o.resume = true;
+  ConceptTrainer second(fast_training_config(), o);  // config says auto: the concept's adamw wins
+  EXPECT_EQ(second.optimizer(), "adamw");
+  second.train(source, 4);
+  const Concept a = load_concept((root / "whole").string()), b = load_concept((root / "split").string());
+  for (std::size_t i = 0; i < a.embeddings.size(); ++i)
+    EXPECT_TRUE(at::equal(a.embeddings[i], b.embeddings[i])) << a.manifest.tokens[i].token;
+  auto ua = load_unet(a.unet_dir(), at::kFloat, at::kCPU, 5), ub = load_unet(b.unet_dir(), at::kFloat, at::kCPU, 5);
+  for (const auto& p : ua->named_parameters()) EXPECT_TRUE(at::equal(p.value(), ub->named_parameters()[p.key()])) << p.key();
+  // 8-bit moments: near, not equal to, float32 AdamW's steps (13% of the movement after these 4
+  // steps of the tiny model; elements with tiny gradients in a block of large ones take the
+  // rounding, as in bitsandbytes).
+  const Concept e = load_concept((root / "eight").string());
+  auto ue = load_unet(e.unet_dir(), at::kFloat, at::kCPU, 5);
+  auto u0 = load_unet(ModelFolder::open(depth_model()).unet, at::kFloat, at::kCPU, 5);
+  double moved = 0, apart = 0;
+  for (const auto& p : ua->named_parameters()) {
+    moved += (p.value() - u0->named_parameters()[p.key()]).pow(2).sum().item<double>();
+    apart += (p.value() - ue->named_parameters()[p.key()]).pow(2).sum().item<double>();
+  }
+  EXPECT_GT(apart, 0.0);
+  EXPECT_LT(std::sqrt(apart), 0.25 * std::sqrt(moved)) << "8-bit vs float32 " << std::sqrt(apart) << ", moved " << std::sqrt(moved);
+  MethodConfig bad = fast_training_config();
+  bad.transfer.optimizer = "sgd";
+  EXPECT_THROW(ConceptTrainer(bad, options_for(root / "bad")), Error);
+}
+
+// With gradient checkpointing in bf16, every step computes with the weights as they are: the
+// loss a step reports equals the evaluation loss of the same example and draws just before
+// it. (The autocast weight cache once broke this: the backward's recomputation left bf16
+// copies of the weights in the cache, and the next forward read them after the optimizer had
+// changed the weights: losses 5% off on the tiny model.)
+TEST(ConceptTrainer, CheckpointedBf16StepsUseTheUpdatedWeights) {
+  const auto examples = tiny_examples();
+  auto o = options_for(test::temp_dir("trainer_ckpt_cache") / "concept");
+  o.dtype = "bf16";
+  o.gradient_checkpointing = true;
+  ConceptTrainer trainer(fast_training_config(), o);
+  for (int k = 0; k < 4; ++k) {
+    const auto& ex = examples[static_cast<std::size_t>(k)];
+    const float evaluated = trainer.loss(ex, k);
+    const float stepped = trainer.step(ex, k);
+    EXPECT_NEAR(stepped, evaluated, 1e-4f * std::abs(evaluated)) << "step " << k;
+  }
+}
+
+// bf16 training with the 8-bit optimizer keeps the UNet's gradients in bfloat16: half the
+// memory, and the same steps bit for bit as float32 gradients (autocast computed them in bf16).
+TEST(ConceptTrainer, Bf16GradientStorageIsLossless) {
+  const auto examples = tiny_examples();
+  std::vector<std::vector<float>> losses;
+  std::vector<std::vector<at::Tensor>> weights;
+  std::vector<std::int64_t> bytes;
+  for (const bool bf16_gradients : {false, true}) {
+    auto o = options_for(test::temp_dir(bf16_gradients ? "trainer_bf16g_on" : "trainer_bf16g_off") / "concept");
+    o.dtype = "bf16";
+    o.bf16_gradients = bf16_gradients;
+    ConceptTrainer trainer(fast_training_config(), o);
+    ASSERT_EQ(trainer.optimizer(), "adamw8bit");
+    std::vector<float> l;
+    for (int k = 0; k < 3; ++k) l.push_back(trainer.step(examples[static_cast<std::size_t>(k)], k));
+    losses.push_back(l);
+    bytes.push_back(trainer.last_gradient_bytes());
+    std::vector<at::Tensor> w;
+    for (const auto& p : trainer.unet().parameters()) w.push_back(p.detach().clone());
+    weights.push_back(w);
+  }
+  EXPECT_EQ(losses[0], losses[1]);
+  for (std::size_t i = 0; i < weights[0].size(); ++i) EXPECT_TRUE(at::equal(weights[0][i], weights[1][i])) << i;
+  std::int64_t unet_bytes = 0;
+  for (const auto& w : weights[0]) unet_bytes += static_cast<std::int64_t>(w.nbytes());
+  EXPECT_GE(bytes[0], unet_bytes);           // float32: every UNet gradient, 4 bytes each
+  EXPECT_LT(bytes[1], bytes[0] * 3 / 4);     // bf16: most of them in 2 bytes
 }
 
 TEST(ConceptTrainer, Bf16AutocastTrainsWithFp32MasterWeights) {
@@ -167,6 +269,11 @@ TEST(ConceptTrainer, Bf16AutocastTrainsWithFp32MasterWeights) {
   EXPECT_TRUE(std::isfinite(trainer.step(examples[1], 1)));
   for (const auto& p : trainer.unet().parameters()) ASSERT_EQ(p.scalar_type(), at::kFloat);
   EXPECT_EQ(trainer.text_encoder().token_embedding().scalar_type(), at::kFloat);
+  // The frozen text-encoder body is stored in bf16 (diffusers' weight_dtype); the table trains in float32.
+  int bf16_params = 0;
+  for (const auto& p : trainer.text_encoder().parameters())
+    if (!p.is_same(trainer.text_encoder().token_embedding())) bf16_params += p.scalar_type() == at::kBFloat16;
+  EXPECT_EQ(bf16_params, static_cast<int>(trainer.text_encoder().parameters().size()) - 1);
   EXPECT_FALSE(diffusion::autocast_enabled());  // restored after the step
   // The same first step in fp32 (same seed, same model, same example): bf16 arithmetic gives a
   // loss that differs from it, but only by bf16 rounding. If --dtype were ignored, the two

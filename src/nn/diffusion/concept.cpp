@@ -215,19 +215,25 @@ void save_concept(const std::string& dir, const ConceptManifest& manifest, const
   const std::string suffix = std::to_string(::getpid());
   const fs::path staging = target.string() + ".tmp-" + suffix;
   fs::remove_all(staging, ec);
-  fs::create_directories(staging / "unet");
-
-  SafetensorsWriter w;
-  for (std::size_t i = 0; i < embeddings.size(); ++i) add_tensor(w, manifest.tokens[i].token, embeddings[i].reshape({-1}));
-  w.set_metadata("format", "pt");
-  w.write((staging / kEmbedsName).string());
-  write_text_atomically(staging / "unet" / "config.json", unet.config().to_json().dump(2) + "\n");
-  save_weights(unet, (staging / "unet" / "diffusion_pytorch_model.safetensors").string(), DType::F32);
-  if (extra) extra(staging.string());
-  write_text_atomically(staging / kManifestName, manifest.to_json().dump(2) + "\n");
-
-  // Everything staged is on disk before the swap, and the swap itself after it (power cuts).
-  sync_tree_to_disk(staging);
+  try {
+    fs::create_directories(staging / "unet");
+    SafetensorsWriter w;
+    for (std::size_t i = 0; i < embeddings.size(); ++i)
+      add_tensor(w, manifest.tokens[i].token, embeddings[i].reshape({-1}));
+    w.set_metadata("format", "pt");
+    w.write((staging / kEmbedsName).string());
+    write_text_atomically(staging / "unet" / "config.json", unet.config().to_json().dump(2) + "\n");
+    save_weights(unet, (staging / "unet" / "diffusion_pytorch_model.safetensors").string(), DType::F32);
+    if (extra) extra(staging.string());
+    write_text_atomically(staging / kManifestName, manifest.to_json().dump(2) + "\n");
+    // Everything staged is on disk before the swap, and the swap itself after it (power cuts).
+    sync_tree_to_disk(staging);
+  } catch (...) {
+    // A failed save (a full disk) leaves the previous concept as it was and no half-written
+    // staging folder beside it (a 5 GB one filled the disk further).
+    fs::remove_all(staging, ec);
+    throw;
+  }
   // Swap: the old folder moves aside, the new one takes its name, the old one goes.
   const fs::path old = target.string() + ".old-" + suffix;
   fs::remove_all(old, ec);

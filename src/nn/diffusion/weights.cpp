@@ -118,10 +118,14 @@ void save_weights(const torch::nn::Module& m, const std::string& path, DType dty
     case DType::BF16: st = c10::kBFloat16; break;
     default: fail(path + ": weights can be saved as F32, F16 or BF16 only");
   }
+  // The writer reads each tensor's memory when it writes (add_view): a float32 CPU model is
+  // written without a copy of its weights; converted tensors live in `keep` until then.
   SafetensorsWriter w;
+  std::vector<torch::Tensor> keep;
   auto add = [&](const std::string& name, const torch::Tensor& t) {
-    auto c = t.detach().to(at::kCPU).to(st).contiguous();
-    w.add(name, dtype, std::vector<std::int64_t>(c.sizes().begin(), c.sizes().end()), c.data_ptr(), c.nbytes());
+    keep.push_back(t.detach().to(at::kCPU).to(st).contiguous());
+    const auto& c = keep.back();
+    w.add_view(name, dtype, std::vector<std::int64_t>(c.sizes().begin(), c.sizes().end()), c.data_ptr(), c.nbytes());
   };
   for (const auto& p : m.named_parameters(true)) add(p.key(), p.value());
   for (const auto& b : m.named_buffers(true)) add(b.key(), b.value());

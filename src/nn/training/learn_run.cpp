@@ -31,8 +31,8 @@ MeshLearnOutcome learn_from_mesh(const MeshLearnRequest& request) {
   if (!quiet) {
     std::fprintf(stderr, "learn: %d images (%d per direction), tokens", dataset.size(), dataset.images_per_direction());
     for (const auto& tok : trainer.tokens()) std::fprintf(stderr, " %s", tok.c_str());
-    std::fprintf(stderr, ", from step %lld to %lld\n", static_cast<long long>(trainer.steps_done()),
-                 static_cast<long long>(steps));
+    std::fprintf(stderr, ", from step %lld to %lld, optimizer %s\n", static_cast<long long>(trainer.steps_done()),
+                 static_cast<long long>(steps), trainer.optimizer().c_str());
   }
   MeshLearnOutcome outcome;
   outcome.report = trainer.train(examples, steps);

@@ -14,6 +14,9 @@
 #include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
 #include <torch/serialize.h>
+#include <torch/csrc/autograd/function.h>
+#include <torch/csrc/autograd/function_hook.h>
+#include <torch/csrc/autograd/variable.h>
 
 #include "core/error.h"
 #include "core/file_util.h"
@@ -31,6 +34,7 @@
 #include "models/tokenizer.h"
 #include "nn/diffusion/unet.h"
 #include "nn/diffusion/vae.h"
+#include "nn/training/adamw8bit.h"
 #include "transfer/dataset.h"
 
 namespace fs = std::filesystem;
@@ -41,6 +45,69 @@ namespace {
 
 using namespace texture::diffusion;
 using namespace texture::models;
+
+// The autocast weight cache off for a training step (forward and backward). Memory: the cache
+// keeps a bfloat16 copy of every UNet weight (1.7 GB at full size) until the autocast scope
+// ends, while the graph already holds the copies it needs. Correctness: with gradient
+// checkpointing the recomputation in the backward pass casts the weights again, after the
+// forward's scope cleared the cache, so the next step's forward read those copies, which are
+// of the weights before the optimizer updated them.
+class AutocastCacheOff {
+ public:
+  AutocastCacheOff() : saved_(at::autocast::is_autocast_cache_enabled()) {
+    at::autocast::set_autocast_cache_enabled(false);
+  }
+  ~AutocastCacheOff() { at::autocast::set_autocast_cache_enabled(saved_); }
+  AutocastCacheOff(const AutocastCacheOff&) = delete;
+  AutocastCacheOff& operator=(const AutocastCacheOff&) = delete;
+
+ private:
+  bool saved_;
+};
+
+// A UNet gradient kept in bfloat16, with the float32 norm of the float32 gradient it came
+// from (what gradient clipping needs, without widening the stored one again).
+struct StoredGradient {
+  at::Tensor grad;  // bfloat16
+  at::Tensor norm;  // float32 scalar; undefined after a second gradient was summed in
+};
+
+// Runs after the gradient of `param` has been accumulated (a post hook of its AccumulateGrad
+// node; a tensor hook may not change the dtype): moves it into bfloat16 storage, so that at
+// most one float32 gradient exists at a time during the backward pass.
+class MoveGradientToBf16 : public torch::autograd::FunctionPostHook {
+ public:
+  MoveGradientToBf16(at::Tensor param, StoredGradient* store) : param_(std::move(param)), store_(store) {}
+  torch::autograd::variable_list operator()(const torch::autograd::variable_list& outputs,
+                                            const torch::autograd::variable_list& /*inputs*/) override {
+    at::Tensor& grad = param_.mutable_grad();
+    if (grad.defined()) {
+      if (!store_->grad.defined()) {
+        store_->norm = grad.norm(2);
+        store_->grad = grad.to(at::kBFloat16);
+      } else {  // a second gradient in one pass (none of the UNet's weights is used twice)
+        store_->grad = (store_->grad.to(at::kFloat) + grad).to(at::kBFloat16);
+        store_->norm.reset();
+      }
+      grad.reset();
+    }
+    return outputs;
+  }
+
+ private:
+  at::Tensor param_;
+  StoredGradient* store_;
+};
+using GradAccumulator = decltype(torch::autograd::impl::grad_accumulator(std::declval<const at::Tensor&>()));
+
+std::string resolve_optimizer(const std::string& choice, const c10::Device& device) {
+  if (choice == "auto") return device.is_cpu() ? "adamw8bit" : "adamw";
+  if (choice == "adamw8bit" && !device.is_cpu())
+    fail("config: transfer.optimizer adamw8bit runs on the CPU only; use adamw (or auto) with --device cuda");
+  if (choice != "adamw" && choice != "adamw8bit")
+    fail("config: transfer.optimizer must be auto, adamw or adamw8bit, not '" + choice + "'");
+  return choice;
+}
 
 std::string canonical_model(const std::string& spec) {
   std::error_code ec;
@@ -69,7 +136,9 @@ struct ConceptTrainer::Impl {
   std::int64_t base_rows = 0;
   at::Tensor base_table;  // the stock rows, restored after every step
   std::vector<at::Tensor> params;
-  std::unique_ptr<torch::optim::AdamW> optimizer;
+  std::string optimizer_kind;                         // adamw | adamw8bit (recorded in training/state.json)
+  std::unique_ptr<torch::optim::AdamW> optimizer;     // adamw
+  std::unique_ptr<training::BlockwiseAdamW> optimizer8;  // adamw8bit
   std::int64_t steps_done = 0;
   std::uint64_t seed = 0;
   std::vector<float> history;   // loss of every step so far
@@ -175,13 +244,52 @@ struct ConceptTrainer::Impl {
       }
       if (++good_steps == 2000) loss_scale *= 2, good_steps = 0;
     }
-    torch::nn::utils::clip_grad_norm_(params, config.transfer.max_grad_norm);
-    optimizer->step();
+    if (optimizer8) {
+      const float coefficient = clip_coefficient();
+      hand_bf16_gradients_over();
+      optimizer8->step(coefficient);
+    } else
+      (void)torch::nn::utils::clip_grad_norm_(params, config.transfer.max_grad_norm);
+    if (optimizer) optimizer->step();
     restore_stock_rows();
     return true;
   }
 
+  // torch::nn::utils::clip_grad_norm_'s coefficient, in its arithmetic (float32 norms of each
+  // gradient, the norm of those, max_norm / (norm + 1e-6) clamped to 1), for gradients that
+  // may be bfloat16: the 8-bit optimizer multiplies by it in float32, as clip_grad_norm_'s
+  // in-place multiply does, so stored bf16 gradients give exactly the float32 ones' step.
+  float clip_coefficient() const {
+    std::vector<at::Tensor> norms;  // in parameter order, stored ones by their float32 norm
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      const StoredGradient* s = bf16_grads.empty() ? nullptr : &bf16_grads[i];
+      if (s && s->grad.defined())
+        norms.push_back(s->norm.defined() ? s->norm : s->grad.to(at::kFloat).norm(2));
+      else if (params[i].grad().defined())
+        norms.push_back(params[i].grad().to(at::kFloat).norm(2));
+    }
+    if (norms.empty()) return 1.0f;
+    const at::Tensor total = norms.size() == 1 ? norms[0] : at::stack(norms).norm(2);
+    return at::clamp(config.transfer.max_grad_norm / (total + 1e-6), c10::nullopt, 1.0).item<float>();
+  }
+  std::int64_t gradient_bytes = 0;  // of the last step, after backward
+  // bf16 gradient storage (below): per parameter (of `params`; empty when off), its stored
+  // gradient of this step; the accumulators carrying the hooks are kept alive here (the graph
+  // holds them only weakly).
+  std::vector<StoredGradient> bf16_grads;
+  std::vector<GradAccumulator> accumulators;
+  void hand_bf16_gradients_over() {  // after clipping: the stored ones become the parameters' .grad()
+    for (std::size_t i = 0; i < bf16_grads.size(); ++i)
+      if (bf16_grads[i].grad.defined()) params[i].mutable_grad() = bf16_grads[i].grad;
+    for (auto& g : bf16_grads) g = StoredGradient{};
+  }
+
   std::string training_dir() const { return options.concept_dir + "/training"; }
+  std::string optimizer_file() const { return optimizer8 ? "optimizer.safetensors" : "optimizer.pt"; }
+  void drop_gradients() {
+    for (auto& p : params) p.mutable_grad().reset();
+    for (auto& g : bf16_grads) g = StoredGradient{};  // a step that failed part-way may have left some
+  }
 
   ConceptManifest manifest() {
     ConceptManifest m;
@@ -254,7 +362,10 @@ ConceptTrainer::ConceptTrainer(const MethodConfig& config, const TrainerOptions&
   m.tokenizer.emplace(ClipTokenizer::load(m.folder.tokenizer));
   m.mode = tokenizer_mode_of_folder(m.folder.tokenizer);
   m.text = load_clip_text(m.folder.text_encoder, at::kFloat, m.device);
-  m.vae = load_vae(m.folder.vae, at::kFloat, m.device);
+  // The frozen VAE in the compute dtype under bf16 (diffusers' weight_dtype); fp16 keeps it in
+  // float32 (SD's VAE can overflow in fp16).
+  const c10::ScalarType frozen = m.compute == at::kBFloat16 ? at::kBFloat16 : at::kFloat;
+  m.vae = load_vae(m.folder.vae, frozen, m.device);
   const SchedulerConfig sc = SchedulerConfig::load(m.folder.scheduler);
   if (sc.prediction_type != "epsilon" && sc.prediction_type != "v_prediction")
     fail_file(m.folder.scheduler + "/scheduler_config.json",
@@ -303,32 +414,79 @@ ConceptTrainer::ConceptTrainer(const MethodConfig& config, const TrainerOptions&
   m.text->eval();
   for (auto& p : m.text->parameters()) p.requires_grad_(false);
   m.text->token_embedding().requires_grad_(true);
+  if (frozen != at::kFloat) {  // the text encoder's frozen body too; its token table trains in float32
+    torch::NoGradGuard no_grad;
+    for (auto& p : m.text->parameters())
+      if (!p.is_same(m.text->token_embedding())) p.set_data(p.to(frozen));
+  }
   m.unet->train();
   m.unet->set_gradient_checkpointing(options.gradient_checkpointing);
   m.params = m.unet->parameters();
   m.params.push_back(m.text->token_embedding());
-  m.optimizer = std::make_unique<torch::optim::AdamW>(
-      m.params, torch::optim::AdamWOptions(tc.learning_rate).weight_decay(tc.weight_decay));
 
+  // A resumed concept continues with the optimizer it was started with (training/state.json;
+  // concepts from before the choice existed are adamw's).
+  const std::string state_path = m.training_dir() + "/state.json";
+  json state;
   if (resumed) {
-    const std::string state_path = m.training_dir() + "/state.json";
-    const std::string optimizer_path = m.training_dir() + "/optimizer.pt";
     std::error_code ec;
-    if (!fs::exists(state_path, ec) || !fs::exists(optimizer_path, ec))
-      fail_file(m.training_dir(), "missing training state (optimizer.pt, state.json): the concept cannot be resumed");
+    if (!fs::exists(state_path, ec))
+      fail_file(m.training_dir(), "missing training state (state.json): the concept cannot be resumed");
     try {
-      const json s = json::parse(read_file_text(state_path));
-      if (s.value("steps", -1) != m.steps_done) fail_file(state_path, "step count differs from concept.json");
-      m.history = s.at("losses").get<std::vector<float>>();
-      m.loss_scale = s.value("loss_scale", m.loss_scale);
-      m.good_steps = s.value("good_steps", 0);
+      state = json::parse(read_file_text(state_path));
+      if (state.value("steps", -1) != m.steps_done) fail_file(state_path, "step count differs from concept.json");
+      m.history = state.at("losses").get<std::vector<float>>();
+      m.loss_scale = state.value("loss_scale", m.loss_scale);
+      m.good_steps = state.value("good_steps", 0);
+      m.optimizer_kind = state.value("optimizer", std::string("adamw"));
     } catch (const json::exception& e) {
       fail_file(state_path, std::string("invalid: ") + e.what());
     }
-    try {
-      torch::load(*m.optimizer, optimizer_path);
-    } catch (const c10::Error& e) {
-      fail_file(optimizer_path, "cannot read the optimizer state (" + std::string(e.what_without_backtrace()) + ")");
+    if (m.optimizer_kind != "adamw" && m.optimizer_kind != "adamw8bit")
+      fail_file(state_path, "unknown optimizer '" + m.optimizer_kind + "'");
+    resolve_optimizer(m.optimizer_kind, m.device);  // adamw8bit state cannot continue on CUDA
+    if (tc.optimizer != "auto" && tc.optimizer != m.optimizer_kind && !options.quiet)
+      std::fprintf(stderr, "learn: the concept was started with optimizer %s; it continues with it (transfer.optimizer %s not used)\n",
+                   m.optimizer_kind.c_str(), tc.optimizer.c_str());
+  } else {
+    m.optimizer_kind = resolve_optimizer(tc.optimizer, m.device);
+  }
+  if (m.optimizer_kind == "adamw8bit") {
+    training::BlockwiseAdamWOptions o;
+    o.lr = tc.learning_rate;
+    o.weight_decay = tc.weight_decay;
+    m.optimizer8 = std::make_unique<training::BlockwiseAdamW>(m.params, o);
+    // bf16 gradient storage: under bf16 autocast the gradient of a weight that a matrix product
+    // or convolution used is computed in bf16 and only then widened to float32 (the backward of
+    // autocast's cast), so keeping it in bf16 loses nothing and halves the 3.5 GB of UNet
+    // gradients. Small parameters (norms; their gradients are float32 sums) keep float32.
+    if (m.compute == at::kBFloat16 && options.bf16_gradients) {
+      m.bf16_grads.resize(m.params.size());  // not resized again: the hooks point into it
+      for (std::size_t i = 0; i + 1 < m.params.size(); ++i) {  // the UNet's (the last is the token table)
+        if (m.params[i].numel() < o.min_8bit_size) continue;
+        auto accumulator = torch::autograd::impl::grad_accumulator(m.params[i]);
+        accumulator->add_post_hook(std::make_unique<MoveGradientToBf16>(m.params[i], &m.bf16_grads[i]));
+        m.accumulators.push_back(std::move(accumulator));
+      }
+    }
+  } else {
+    m.optimizer = std::make_unique<torch::optim::AdamW>(
+        m.params, torch::optim::AdamWOptions(tc.learning_rate).weight_decay(tc.weight_decay));
+  }
+
+  if (resumed) {
+    const std::string optimizer_path = m.training_dir() + "/" + m.optimizer_file();
+    std::error_code ec;
+    if (!fs::exists(optimizer_path, ec))
+      fail_file(m.training_dir(), "missing training state (" + m.optimizer_file() + "): the concept cannot be resumed");
+    if (m.optimizer8) {
+      m.optimizer8->load(optimizer_path);
+    } else {
+      try {
+        torch::load(*m.optimizer, optimizer_path);
+      } catch (const c10::Error& e) {
+        fail_file(optimizer_path, "cannot read the optimizer state (" + std::string(e.what_without_backtrace()) + ")");
+      }
     }
   }
 }
@@ -336,18 +494,26 @@ ConceptTrainer::ConceptTrainer(const MethodConfig& config, const TrainerOptions&
 ConceptTrainer::~ConceptTrainer() = default;
 
 float ConceptTrainer::step(const TrainExample& example, std::int64_t step) {
+  float value = 0;
   Impl& m = *impl_;
-  m.optimizer->zero_grad();
-  const at::Tensor loss = m.compute_loss(example, step);
-  const float value = loss.item<float>();
-  if (!std::isfinite(value)) fail("training: the loss is not finite at step " + std::to_string(step));
-  (m.compute == at::kHalf ? loss * m.loss_scale : loss).backward();
+  m.drop_gradients();
+  {
+    AutocastCacheOff no_cache;
+    const at::Tensor loss = m.compute_loss(example, step);
+    value = loss.item<float>();
+    if (!std::isfinite(value)) fail("training: the loss is not finite at step " + std::to_string(step));
+    (m.compute == at::kHalf ? loss * m.loss_scale : loss).backward();
+  }
+  m.gradient_bytes = 0;
+  for (const auto& p : m.params)
+    if (p.grad().defined()) m.gradient_bytes += static_cast<std::int64_t>(p.grad().nbytes());
+  for (const auto& g : m.bf16_grads)
+    if (g.grad.defined()) m.gradient_bytes += static_cast<std::int64_t>(g.grad.nbytes());
   m.apply_gradients();
   // The gradients are dropped, not kept zeroed for the next step: between steps (and so while a
   // checkpoint is written) a full-size UNet's 3.5 GB of float32 gradients are not held. The
   // final save of a full-size `learn` was killed for memory on a 24 GB machine without this.
-  for (auto& group : m.optimizer->param_groups())
-    for (auto& p : group.params()) p.mutable_grad().reset();
+  m.drop_gradients();
   m.steps_done = step + 1;
   m.history.push_back(value);
   return value;
@@ -355,6 +521,7 @@ float ConceptTrainer::step(const TrainExample& example, std::int64_t step) {
 
 float ConceptTrainer::loss(const TrainExample& example, std::int64_t step) {
   torch::NoGradGuard no_grad;
+  AutocastCacheOff no_cache;
   return impl_->compute_loss(example, step).item<float>();
 }
 
@@ -390,8 +557,12 @@ void ConceptTrainer::save() {
   Impl& m = *impl_;
   save_concept(m.options.concept_dir, m.manifest(), m.learned_rows(), *m.unet, [&](const std::string& staging) {
     fs::create_directories(staging + "/training");
-    torch::save(*m.optimizer, staging + "/training/optimizer.pt");
+    if (m.optimizer8)
+      m.optimizer8->save(staging + "/training/optimizer.safetensors");
+    else
+      torch::save(*m.optimizer, staging + "/training/optimizer.pt");
     const json state{{"steps", m.steps_done},
+                     {"optimizer", m.optimizer_kind},
                      {"losses", m.history},
                      {"loss_scale", m.loss_scale},
                      {"good_steps", m.good_steps},
@@ -403,6 +574,8 @@ void ConceptTrainer::save() {
 std::int64_t ConceptTrainer::steps_done() const { return impl_->steps_done; }
 std::int64_t ConceptTrainer::vae_downsample_factor() const { return impl_->vae->downsample_factor(); }
 std::uint64_t ConceptTrainer::seed() const { return impl_->seed; }
+const std::string& ConceptTrainer::optimizer() const { return impl_->optimizer_kind; }
+std::int64_t ConceptTrainer::last_gradient_bytes() const { return impl_->gradient_bytes; }
 std::vector<std::string> ConceptTrainer::tokens() const {
   std::vector<std::string> out;
   for (const auto& t : impl_->tokens) out.push_back(t.token);

@@ -14,10 +14,14 @@
 // Every random draw of step k comes from a generator seeded with (seed, k) and the example of
 // step k is the caller's pure function of k, so a run resumed from a checkpoint computes
 // exactly what an uninterrupted run does. Checkpoints are the concept folder itself
-// (nn/diffusion/concept.h) plus DIR/training/{optimizer.pt, state.json}.
+// (nn/diffusion/concept.h) plus DIR/training/{optimizer.safetensors or optimizer.pt, state.json}.
+//
+// Optimizer (transfer.optimizer): torch AdamW (the reference's), or the same update with 8-bit
+// block-wise moments (nn/training/adamw8bit.h), the CPU default: a quarter of the state memory.
 //
 // Precision: float32 master weights always; "bf16" runs the forward under CPU autocast
-// (bfloat16 matrix products), "fp16" (CUDA only) under CUDA autocast with dynamic loss
+// (bfloat16 matrix products) with the frozen VAE and text-encoder body stored in bfloat16 (the
+// trained token table stays float32), "fp16" (CUDA only) under CUDA autocast with dynamic loss
 // scaling. Gradient checkpointing (per UNet block) trades one extra forward for memory.
 #pragma once
 
@@ -57,6 +61,9 @@ struct TrainerOptions {
   std::string dtype = "fp32";   // fp32 | bf16 | fp16 | auto (compute dtype; weights stay fp32)
   std::string device = "auto";  // auto | cpu | cuda
   bool gradient_checkpointing = false;
+  // bf16 with the 8-bit optimizer: the UNet's gradients are stored in bfloat16, which is
+  // lossless there (trainer.cpp); false keeps float32 (the test that nothing changes).
+  bool bf16_gradients = true;
   bool resume = false;  // continue from concept_dir's checkpoint
   // Learn the six view tokens too (a mesh, or photos labelled with --direction); false: only the
   // texture token (unlabelled photos). On resume the concept's tokens are used.
@@ -102,6 +109,8 @@ class ConceptTrainer {
   std::int64_t steps_done() const;
   std::int64_t vae_downsample_factor() const;  // image side / latent side (8 for SD)
   std::uint64_t seed() const;                  // options.seed, or the resumed concept's seed
+  const std::string& optimizer() const;        // adamw | adamw8bit (transfer.optimizer resolved)
+  std::int64_t last_gradient_bytes() const;    // the gradients the last step() held (memory)
   std::vector<std::string> tokens() const;     // the learnt token strings, manifest order
   std::int64_t first_new_token_id() const;     // id of tokens()[0]
   // "a <front> photo of a <S_texture>"; "" -> "a photo of a <S_texture>".

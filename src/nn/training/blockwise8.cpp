@@ -65,7 +65,7 @@ struct Codec {
       const float highest = from_bits((key << 16) | (negative ? 0u : 0xFFFFu));
       if (std::isnan(lowest) || std::isnan(highest)) continue;
       start[key] = count_below(lowest);
-      if (count_below(highest) > start[key] + 1)
+      if (count_below(highest) > static_cast<unsigned>(start[key]) + 1u)
         throw std::logic_error("blockwise8: a lookup bucket spans two code midpoints");
     }
   }

@@ -230,7 +230,7 @@ texture_module(transfer DEPS texture_paint)
 texture_module(nn TORCH DIR nn nn/diffusion nn/adam nn/training
                DEPS texture_pipeline texture_transfer texture_models texture_image texture_io)
 # The 8-bit optimizer's per-element loop (1.7 G values a step at full size): without errno
-# for sqrt the compiler vectorises it (3.5x faster here); sqrt of a negative never occurs there.
+# for sqrt the compiler vectorises the AdamW update; sqrt of a negative never occurs there.
 set_source_files_properties(src/nn/training/blockwise8.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 # A CUDA build of libtorch (a download, PyTorch's wheel): GPU memory statistics (runtime.h).
 if(TARGET c10_cuda OR TARGET torch_cuda)

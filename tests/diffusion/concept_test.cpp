@@ -10,6 +10,7 @@
 #include <functional>
 
 #include <ATen/ATen.h>
+#include <ATen/autocast_mode.h>
 #include <nlohmann/json.hpp>
 #include <torch/csrc/autograd/autograd.h>
 #include <torch/utils.h>
@@ -332,6 +333,32 @@ TEST(GradientCheckpointing, UNetGradientsMatchPlainAutograd) {
     ++compared;
   }
   EXPECT_GT(compared, 100);
+}
+
+// The recomputation casts weights to bf16 after the forward's autocast scope has cleared the
+// weight cache; were those casts cached, the next forward would read them after the weights
+// changed (an optimizer step) instead of casting the new weights.
+TEST(GradientCheckpointing, RecomputationLeavesNoStaleCastsInTheAutocastCache) {
+  init_torch_runtime();
+  auto unet = random_unet(random_unet_config(ModelKind::Depth, false), at::kFloat, 2);
+  ASSERT_TRUE(at::autocast::is_autocast_cache_enabled());  // the default, outside the trainer
+  unet_grads(unet, true, true);                            // checkpointed bf16 forward + backward
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : unet->parameters()) p.mul_(1.5);  // "the optimizer's step"
+  }
+  unet->eval();
+  at::manual_seed(5);
+  const auto x = at::randn({1, 5, 16, 16});
+  const auto context = at::randn({1, 7, unet->config().cross_attention_dim});
+  auto forward = [&] {
+    torch::NoGradGuard no_grad;
+    AutocastScope autocast(c10::Device(c10::kCPU), at::kBFloat16);
+    return unet->forward(x, at::tensor({321}, at::kLong), context).to(at::kFloat);
+  };
+  const at::Tensor after_backward = forward();
+  at::autocast::clear_cache();
+  EXPECT_TRUE(at::equal(after_backward, forward()));  // what a cache-free forward computes
 }
 
 TEST(GradientCheckpointing, RecomputationRunsUnderTheForwardsAutocast) {

@@ -63,6 +63,13 @@ TrainerOptions options_for(const fs::path& dir) {
   return o;
 }
 
+TrainerOptions bf16_options_for(const std::string& name, bool checkpointing) {
+  auto o = options_for(test::temp_dir(name) / "concept");
+  o.dtype = "bf16";
+  o.gradient_checkpointing = checkpointing;
+  return o;
+}
+
 float mean_eval_loss(ConceptTrainer& t, const std::vector<TrainExample>& examples) {
   double s = 0;
   int n = 0;
@@ -218,10 +225,7 @@ TEST(ConceptTrainer, ReferenceAdamWResumesAndKeepsItsOptimizer) {
 // changed the weights: losses 5% off on the tiny model.)
 TEST(ConceptTrainer, CheckpointedBf16StepsUseTheUpdatedWeights) {
   const auto examples = tiny_examples();
-  auto o = options_for(test::temp_dir("trainer_ckpt_cache") / "concept");
-  o.dtype = "bf16";
-  o.gradient_checkpointing = true;
-  ConceptTrainer trainer(fast_training_config(), o);
+  ConceptTrainer trainer(fast_training_config(), bf16_options_for("trainer_ckpt_cache", true));
   for (int k = 0; k < 4; ++k) {
     const auto& ex = examples[static_cast<std::size_t>(k)];
     const float evaluated = trainer.loss(ex, k);
@@ -238,8 +242,7 @@ TEST(ConceptTrainer, Bf16GradientStorageIsLossless) {
   std::vector<std::vector<at::Tensor>> weights;
   std::vector<std::int64_t> bytes;
   for (const bool bf16_gradients : {false, true}) {
-    auto o = options_for(test::temp_dir(bf16_gradients ? "trainer_bf16g_on" : "trainer_bf16g_off") / "concept");
-    o.dtype = "bf16";
+    auto o = bf16_options_for(bf16_gradients ? "trainer_bf16g_on" : "trainer_bf16g_off", false);
     o.bf16_gradients = bf16_gradients;
     ConceptTrainer trainer(fast_training_config(), o);
     ASSERT_EQ(trainer.optimizer(), "adamw8bit");

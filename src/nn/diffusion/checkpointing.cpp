@@ -2,6 +2,8 @@
 
 #include <atomic>
 
+#include <ATen/autocast_mode.h>
+
 #include <ATen/core/ivalue.h>
 #include <torch/csrc/autograd/autograd.h>
 #include <torch/csrc/autograd/custom_function.h>
@@ -73,6 +75,16 @@ class CheckpointFunction : public torch::autograd::Function<CheckpointFunction> 
     {
       at::AutoGradMode grad(true);
       AutocastStateGuard autocast(holder->autocast);
+      // Without the weight cache: the forward's autocast scope has ended and cleared it, so
+      // copies cast here would stay in it, and the next forward would read these casts of the
+      // weights as they were before the optimizer's step. The recomputed graph keeps the
+      // casts it needs.
+      const bool cache = at::autocast::is_autocast_cache_enabled();
+      at::autocast::set_autocast_cache_enabled(false);
+      struct RestoreCache {
+        bool on;
+        ~RestoreCache() { at::autocast::set_autocast_cache_enabled(on); }
+      } restore{cache};
       outputs = holder->fn(inputs);
       g_recomputations.fetch_add(1, std::memory_order_relaxed);
     }

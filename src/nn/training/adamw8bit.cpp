@@ -40,11 +40,8 @@ BlockwiseAdamW::BlockwiseAdamW(std::vector<at::Tensor> params, const BlockwiseAd
     const std::int64_t n = p.numel();
     s.quantized = n >= options_.min_8bit_size;
     if (s.quantized) {
-      const auto& signed_map = dynamic_map(true);
-      const auto zero =
-          static_cast<std::uint8_t>(std::find(signed_map.begin(), signed_map.end(), 0.0f) - signed_map.begin());
-      s.m = at::full({n}, zero, at::TensorOptions().dtype(at::kByte));
-      s.v = at::zeros({n}, at::TensorOptions().dtype(at::kByte));  // the unsigned map's 0 is code 0
+      s.m = at::full({n}, zero_code(true), at::TensorOptions().dtype(at::kByte));
+      s.v = at::full({n}, zero_code(false), at::TensorOptions().dtype(at::kByte));
       s.m_absmax = at::zeros({block_count(n)}, at::kFloat);
       s.v_absmax = at::zeros({block_count(n)}, at::kFloat);
     } else {
@@ -55,6 +52,13 @@ BlockwiseAdamW::BlockwiseAdamW(std::vector<at::Tensor> params, const BlockwiseAd
 }
 
 void BlockwiseAdamW::step(float grad_scale) {
+  AdamWStep k;
+  k.lr = static_cast<float>(options_.lr);
+  k.beta1 = static_cast<float>(options_.beta1);
+  k.beta2 = static_cast<float>(options_.beta2);
+  k.eps = static_cast<float>(options_.eps);
+  k.weight_decay = static_cast<float>(options_.weight_decay);
+  k.grad_scale = grad_scale;
   for (std::size_t i = 0; i < params_.size(); ++i) {
     at::Tensor& p = params_[i];
     const at::Tensor& g_full = p.grad();
@@ -67,15 +71,7 @@ void BlockwiseAdamW::step(float grad_scale) {
     // bfloat16 gradients of a float32-state parameter (small) become float32 at once; those of
     // an 8-bit one block by block, in the loop below.
     const at::Tensor g = bf16 && !s.quantized ? g_full.to(at::kFloat).contiguous() : g_full.contiguous();
-    ++s.step;
-    AdamWStep k;
-    k.lr = static_cast<float>(options_.lr);
-    k.beta1 = static_cast<float>(options_.beta1);
-    k.beta2 = static_cast<float>(options_.beta2);
-    k.eps = static_cast<float>(options_.eps);
-    k.weight_decay = static_cast<float>(options_.weight_decay);
-    k.step = s.step;
-    k.grad_scale = grad_scale;
+    k.step = ++s.step;  // per parameter: a skipped one does not advance
     float* param = p.data_ptr<float>();
     const std::int64_t n = p.numel();
     if (!s.quantized) {

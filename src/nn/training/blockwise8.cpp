@@ -95,6 +95,7 @@ const Codec& codec(bool is_signed) {
 }  // namespace
 
 const std::array<float, 256>& dynamic_map(bool is_signed) { return codec(is_signed).map; }
+std::uint8_t zero_code(bool is_signed) { return codec(is_signed).zero_code; }
 
 void quantize_block(const float* x, std::int64_t n, bool is_signed, std::uint8_t* codes, float* absmax) {
   const Codec& c = codec(is_signed);

@@ -25,6 +25,7 @@ inline constexpr std::int64_t kQuantBlock = 2048;  // the paper's block size (bi
 // bitsandbytes' create_dynamic_map(signed) with 7 exponent bits, ascending. Signed: 127
 // negative and 127 positive values, 0 and 1; unsigned: 254 positive values, 0 and 1.
 const std::array<float, 256>& dynamic_map(bool is_signed);
+std::uint8_t zero_code(bool is_signed);  // the index of 0 in dynamic_map(is_signed)
 
 // Quantizes x[0..n) (n <= kQuantBlock) as one block: *absmax = max |x| and codes[i] = the
 // nearest map entry to x[i] * (1 / *absmax) (ties to the lower entry). An all-zero block stores

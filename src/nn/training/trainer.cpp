@@ -46,12 +46,11 @@ namespace {
 using namespace texture::diffusion;
 using namespace texture::models;
 
-// The autocast weight cache off for a training step (forward and backward). Memory: the cache
-// keeps a bfloat16 copy of every UNet weight (1.7 GB at full size) until the autocast scope
-// ends, while the graph already holds the copies it needs. Correctness: with gradient
-// checkpointing the recomputation in the backward pass casts the weights again, after the
-// forward's scope cleared the cache, so the next step's forward read those copies, which are
-// of the weights before the optimizer updated them.
+// The autocast weight cache off for a training step (forward and backward): the cache keeps a
+// bfloat16 copy of every UNet weight (1.7 GB at full size) until the autocast scope ends, while
+// the graph already holds the copies it needs (and a checkpointed forward, under no-grad,
+// needs none). The checkpointed recomputation runs without the cache itself
+// (nn/diffusion/checkpointing.cpp).
 class AutocastCacheOff {
  public:
   AutocastCacheOff() : saved_(at::autocast::is_autocast_cache_enabled()) {
@@ -427,13 +426,12 @@ ConceptTrainer::ConceptTrainer(const MethodConfig& config, const TrainerOptions&
   // A resumed concept continues with the optimizer it was started with (training/state.json;
   // concepts from before the choice existed are adamw's).
   const std::string state_path = m.training_dir() + "/state.json";
-  json state;
   if (resumed) {
     std::error_code ec;
     if (!fs::exists(state_path, ec))
       fail_file(m.training_dir(), "missing training state (state.json): the concept cannot be resumed");
     try {
-      state = json::parse(read_file_text(state_path));
+      const json state = json::parse(read_file_text(state_path));
       if (state.value("steps", -1) != m.steps_done) fail_file(state_path, "step count differs from concept.json");
       m.history = state.at("losses").get<std::vector<float>>();
       m.loss_scale = state.value("loss_scale", m.loss_scale);
@@ -558,9 +556,9 @@ void ConceptTrainer::save() {
   save_concept(m.options.concept_dir, m.manifest(), m.learned_rows(), *m.unet, [&](const std::string& staging) {
     fs::create_directories(staging + "/training");
     if (m.optimizer8)
-      m.optimizer8->save(staging + "/training/optimizer.safetensors");
+      m.optimizer8->save(staging + "/training/" + m.optimizer_file());
     else
-      torch::save(*m.optimizer, staging + "/training/optimizer.pt");
+      torch::save(*m.optimizer, staging + "/training/" + m.optimizer_file());
     const json state{{"steps", m.steps_done},
                      {"optimizer", m.optimizer_kind},
                      {"losses", m.history},
